@@ -1,0 +1,50 @@
+// Plain value types shared by every module of atom/ (and by env/, server/, clients/).
+//
+// Frames and units: one fixed 2-D world frame, metres, seconds, m/s. Agents are indexed
+// 0..N-1 in the order of the scenario; index conventions for trajectories are stated where
+// they are declared (knot 0 is always "now").
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace atom {
+
+using Vec2 = Eigen::Vector2d;
+
+enum class AgentKind : std::uint8_t { kRobot = 0, kHuman = 1 };
+
+std::string_view AgentKindName(AgentKind kind);
+
+// Kinematic state of one agent as observed: position and velocity in the world frame.
+struct AgentState {
+  Vec2 position = Vec2::Zero();
+  Vec2 velocity = Vec2::Zero();
+};
+
+// A static line segment (a wall edge).
+struct Segment {
+  Vec2 a = Vec2::Zero();
+  Vec2 b = Vec2::Zero();
+};
+
+// A static convex polygon, vertices counter-clockwise (a wall block or an obstacle).
+struct Polygon {
+  std::vector<Vec2> vertices;
+};
+
+// Everything static in the world that agents must keep away from.
+struct ObstacleMap {
+  std::vector<Polygon> polygons;
+  std::vector<Segment> segments;
+
+  bool empty() const { return polygons.empty() && segments.empty(); }
+};
+
+// A 2-D polyline in time: point k is the position at time t0 + k*dt.
+using Path2 = std::vector<Vec2>;
+
+}  // namespace atom

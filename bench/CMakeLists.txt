@@ -1,0 +1,3 @@
+# atom_benchmarks: Google Benchmark micro-benchmarks (release build; results in README.md).
+add_executable(atom_benchmarks benchmarks_main.cc)
+target_link_libraries(atom_benchmarks PRIVATE atom benchmark::benchmark atom_warnings)

@@ -1,0 +1,1 @@
+# clients: C++ client library, atom-bench, atom-bridge, python package.

@@ -1,0 +1,1 @@
+# proto: the public contract, package atom.v1.

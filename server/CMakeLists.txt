@@ -1,0 +1,1 @@
+# server: gRPC adapters over env/ and atom/, sessions, limits, the atomd binary.
