@@ -3,8 +3,12 @@ add_library(atom
   types.cc
   geometry.cc
   predictor.cc
+  dynamics.cc
+  game_costs.cc
+  lq_game.cc
+  ilq_game_solver.cc
 )
 target_include_directories(atom PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(atom
-  PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings absl::str_format absl::span
+  PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings absl::str_format absl::span absl::function_ref
   PRIVATE atom_warnings Threads::Threads)

@@ -1,7 +1,18 @@
 include(GoogleTest)
 
-# Where ../shared (golden oracles, datasets) lives; CI has it at the same relative path.
-set(ATOM_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH "Path to the shared reference folder")
+# Where the shared reference folder (golden oracles, datasets) lives: $ATOM_SHARED_DIR, else
+# ../shared beside the checkout (CI's layout), else /work/shared (a clone made elsewhere).
+if(DEFINED ENV{ATOM_SHARED_DIR})
+  set(atom_shared_default "$ENV{ATOM_SHARED_DIR}")
+elseif(EXISTS "${PROJECT_SOURCE_DIR}/../shared/golden")
+  get_filename_component(atom_shared_default "${PROJECT_SOURCE_DIR}/../shared" ABSOLUTE)
+else()
+  set(atom_shared_default "/work/shared")
+endif()
+set(ATOM_SHARED_DIR "${atom_shared_default}" CACHE PATH "Path to the shared reference folder")
+if(NOT EXISTS "${ATOM_SHARED_DIR}/golden")
+  message(WARNING "ATOM_SHARED_DIR=${ATOM_SHARED_DIR} has no golden/: oracle tests will fail")
+endif()
 
 add_library(atom_testing INTERFACE)
 target_include_directories(atom_testing INTERFACE ${PROJECT_SOURCE_DIR})

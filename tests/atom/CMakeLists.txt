@@ -1,1 +1,5 @@
 atom_add_test(geometry_test geometry_test.cc LIBS atom)
+atom_add_test(lq_game_test lq_game_test.cc LIBS atom)
+atom_add_test(ilq_first_step_test ilq_first_step_test.cc LIBS atom)
+atom_add_test(ilq_game_solver_test ilq_game_solver_test.cc LIBS atom)
+atom_add_test(game_costs_test game_costs_test.cc LIBS atom)

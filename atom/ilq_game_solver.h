@@ -1,0 +1,152 @@
+// Iterative linear-quadratic game solver (Fridovich-Keil et al., ICRA 2020, "ilqgames").
+//
+// Operating point z̄ = (x̄_{0..T}, ū_{0..T-1}); one iteration:
+//   1. linearise the dynamics along z̄ (A_k, B_k; once for linear models) and quadraticise every
+//      player's cost (Q_{i,k}, q_{i,k} on x_{k+1}; R_{i,k}, r_{i,k} on u_{i,k});
+//   2. solve the LQ game for δu_{i,k} = −P_{i,k} δx_k − α_{i,k} (feedback Nash, or open-loop Nash
+//      returned as a feed-forward step);
+//   3. the full step δz* is the LQ solution's trajectory from δx_0 = 0; if max_k ‖δx*_k‖∞ is below
+//      `tolerance` the operating point is a fixed point: converged;
+//   4. step along the roll-out of the true dynamics u_k = ū_k − P_k(x_k − x̄_k) − η α_k with
+//      η = min(1, Δ / ‖δx*‖∞): a trust region Δ on the largest state change.
+//
+// Globalisation: an adaptive trust region, not a merit line search. Measured on the paper's
+// games (tests/atom/ilq_game_solver_test.cc): Armijo on ilqgames' merit (½Σ‖∂ℓ_i/∂u_i‖² +
+// ‖∂ℓ_i/∂x‖², costates dropped) stalls because that merit is not zero at an equilibrium
+// (reference/solver-pitfalls.md); Armijo on the Nash stationarity residual ½Σ‖g‖² (below) and
+// Deuflhard's natural monotonicity test both reject every step size on `corridor` and
+// `doorway` from the first iteration, because with Gauss–Newton cost Hessians the LQ step is not
+// a Newton step for the residual (exact Hessians make the LQ games indefinite, which is worse).
+// The iteration nevertheless converges when its steps are bounded, as ilqgames' 2020 trust
+// region does. So Δ starts at `trust_region`; it halves when a step points back against the
+// previous one (cosine < −0.5: the iteration overshot) and doubles otherwise, under a ceiling
+// that halves after 20 iterations without a 10% shorter step (a limit cycle through an active-set
+// change), never below `min_trust_region`. Measured over 2 dynamics × 2 Nash kinds × 3 cost
+// variants × 4 games from cold starts, 47 of 48 converge to 1e-4 (the rule "halve when the step
+// grows" managed 39, a fixed Δ 44). Convergence is judged on ‖δx*‖∞ (metres, m/s), and the
+// first-order residual is reported with the solution.
+//
+// Residual. Nash stationarity with the other players' feedback gains P_j (P = 0 open-loop):
+//   λ_{i,T} = ∂ℓ_i/∂x_T,   λ_{i,k} = ∂ℓ_i/∂x_k + (A_k − Σ_{j≠i} B_{j,k} P_{j,k})ᵀ λ_{i,k+1},
+//   g_{i,k} = ∂ℓ^u_i/∂u_{i,k} + B_{i,k}ᵀ λ_{i,k+1};   backward induction through the LQ recursion
+// shows α ≡ 0 ⇔ g ≡ 0, so max|g| is zero exactly at the solver's fixed points.
+//
+// All workspaces are sized in the constructor: Solve() performs no heap allocation.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "absl/status/statusor.h"
+#include "atom/dynamics.h"
+#include "atom/game_costs.h"
+#include "atom/lq_game.h"
+
+namespace atom {
+
+enum class NashKind : std::uint8_t { kFeedback = 0, kOpenLoop = 1 };
+std::string_view NashKindName(NashKind kind);
+
+enum class SolveStatus : std::uint8_t {
+  kConverged = 0,
+  kMaxIterations = 1,
+  kMaxTime = 2,
+  kNumericalFailure = 3,
+};
+std::string_view SolveStatusName(SolveStatus status);
+
+struct IlqSolverParams {
+  NashKind nash = NashKind::kFeedback;
+  int max_iterations = 200;
+  double max_time_s = 0.0;     // wall-time budget per Solve; 0 = none
+  double tolerance = 1e-4;         // converged when the full step moves no state entry by more (m, m/s)
+  double trust_region = 1.0;       // initial and largest Δ: state change (∞-norm) a step may make
+  double min_trust_region = 1e-6;  // Δ is never halved below this
+};
+
+struct IterationRecord {
+  int iteration = 0;
+  double step_norm = 0.0;     // ‖δx*‖∞ of the full LQ step
+  double trust_region = 0.0;  // Δ used for this step
+  double step_size = 0.0;     // η taken (0 on the converged iteration)
+};
+
+struct GameSolution {
+  Eigen::MatrixXd states;    // n × (T+1); column k = joint state at knot k (column 0 = x_0)
+  Eigen::MatrixXd controls;  // M × T;     column k = joint control over [t_k, t_{k+1})
+  Eigen::VectorXd costs;     // J_i per player at the returned trajectory
+  SolveStatus status = SolveStatus::kMaxIterations;
+  int iterations = 0;        // LQ solves performed
+  double residual = 0.0;     // max |g| (Nash stationarity) at the returned trajectory
+  double step_norm = 0.0;    // ‖δx*‖∞ of the last LQ step: how far from the fixed point
+  double solve_time_s = 0.0;
+  std::string message;       // what failed, for kNumericalFailure
+  std::vector<IterationRecord> log;
+
+  bool converged() const { return status == SolveStatus::kConverged; }
+};
+
+class IlqGameSolver {
+ public:
+  static absl::StatusOr<std::unique_ptr<IlqGameSolver>> Create(GameSpec spec, IlqSolverParams params);
+
+  // Solves from joint state x0 with parameters θ, starting the iteration at the roll-out of
+  // `initial_controls` (M×T). Returns a reference to this solver's solution buffer, valid until
+  // the next Solve. Invalid sizes or non-finite inputs give kNumericalFailure with a message.
+  const GameSolution& Solve(const Eigen::VectorXd& x0, const Eigen::VectorXd& theta,
+                            const Eigen::MatrixXd& initial_controls);
+
+  // Joint state and cold-start controls (continue the observed velocities) from observations.
+  void JointState(const std::vector<AgentState>& agents, Eigen::VectorXd* x) const;
+  void ColdStartControls(const std::vector<AgentState>& agents, Eigen::MatrixXd* controls) const;
+  // Warm start: the previous solution's controls advanced by `steps` knots, the tail padded by
+  // holding the last control (single integrator) or zero acceleration (others).
+  void ShiftedControls(const Eigen::MatrixXd& previous, int steps, Eigen::MatrixXd* controls) const;
+
+  // The LQ strategy (δu = −P δx − α) of the last iteration: at a converged solution P are the
+  // feedback gains of the equilibrium (zero for open-loop Nash).
+  const LqStrategy& strategy() const { return strategy_; }
+  const GameSpec& spec() const { return spec_; }
+  const JointDynamics& dynamics() const { return dynamics_; }
+  const GameCosts& costs() const { return costs_; }
+  const IlqSolverParams& params() const { return params_; }
+  int horizon() const { return spec_.horizon; }
+
+ private:
+  IlqGameSolver(GameSpec spec, IlqSolverParams params);
+
+  void Rollout(const Eigen::VectorXd& x0, double eta, Eigen::MatrixXd* states, Eigen::MatrixXd* controls);
+  void Linearize(const Eigen::MatrixXd& states, const Eigen::MatrixXd& controls);
+  void Quadraticize(const Eigen::MatrixXd& states, const Eigen::MatrixXd& controls, const Eigen::VectorXd& theta);
+  // Gradients only, into grad_q_/grad_r_.
+  void Gradients(const Eigen::MatrixXd& states, const Eigen::MatrixXd& controls, const Eigen::VectorXd& theta);
+  // max |g| of the stationarity residual from gradients q ([i][k], at x_{k+1}) and r.
+  double Residual(const std::vector<std::vector<Eigen::VectorXd>>& q, const std::vector<std::vector<Eigen::VectorXd>>& r);
+  // ‖δx‖∞ of the linear roll-out of δu = −P δx − α from δx_0 = 0.
+  double StepNorm(const LqStrategy& step);
+
+  GameSpec spec_;
+  IlqSolverParams params_;
+  JointDynamics dynamics_;
+  GameCosts costs_;
+  int n_, M_, N_, T_;
+
+  LqGame lq_;
+  LqStrategy strategy_;
+  LqFeedbackSolver feedback_;
+  LqOpenLoopSolver open_loop_;
+
+  GameSolution solution_;
+  Eigen::MatrixXd trial_states_, trial_controls_;
+  Eigen::MatrixXd step_states_, previous_step_states_;  // δx*_{1..T} of this and the last LQ step
+  std::vector<std::vector<Eigen::VectorXd>> grad_q_, grad_r_;
+  Eigen::VectorXd dx_, lambda_, tmp_n_, tmp_M_, zero_x_;
+  Eigen::Matrix2d R2_;
+  Eigen::Vector2d r2_;
+};
+
+}  // namespace atom

@@ -1,0 +1,259 @@
+// The iterative-LQ game solver on the paper's games: convergence to 1e-4 from cold starts,
+// numerical Nash checks, warm starts, budgets, bad input, and no heap allocation per solve.
+#include "atom/ilq_game_solver.h"
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "atom/geometry.h"
+
+// Counts heap allocations made by this test binary (replaces the global operator new).
+static std::atomic<long> g_allocations{0};
+void* operator new(std::size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(size ? size : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace atom {
+namespace {
+
+struct PaperGame {
+  std::string name;
+  std::vector<AgentState> agents;
+  std::vector<Vec2> goals;
+  ObstacleMap walls;
+  std::vector<double> theta;  // the paper's priors (authors-code-notes §1.2)
+};
+
+std::vector<PaperGame> PaperGames() {
+  std::vector<PaperGame> games;
+  games.push_back({"exchange", {{Vec2(0, 6), Vec2(0.8, 0)}, {Vec2(10, 5.8), Vec2(-1, 0)}}, {Vec2(10, 6), Vec2(0, 5.8)}, {},
+                   {0.8, 2.0, 0.8, 2.0}});
+  ObstacleMap corridor;
+  corridor.polygons = {Rectangle(0, -1, 1, 9), Rectangle(3, -1, 4, 9)};
+  games.push_back({"corridor",
+                   {{Vec2(2, 8), Vec2(0, -0.5)}, {Vec2(2.5, 1), Vec2(0, 0.5)}, {Vec2(2.5, 0), Vec2(0, 0)}},
+                   {Vec2(2, 0), Vec2(2.5, 7), Vec2(2.5, 8)},
+                   corridor,
+                   {0.8, 2.0, 0.8, 2.0, 0.8, 2.0}});
+  ObstacleMap door;
+  door.polygons = {Rectangle(2, 3.25, 3, 5), Rectangle(2, 0, 3, 1.75)};
+  games.push_back({"doorway", {{Vec2(0, 4), Vec2(0, 0)}, {Vec2(0, 1), Vec2(0, 0)}}, {Vec2(5, 4), Vec2(5, 1)}, door,
+                   {0.7, 0.8, 0.4, 2.0}});
+  return games;
+}
+
+GameSpec SpecFor(const PaperGame& g, DynamicsKind kind) {
+  GameSpec spec;
+  spec.dynamics.assign(g.goals.size(), kind);
+  spec.goals = g.goals;
+  spec.radii.assign(g.goals.size(), 0.25);
+  spec.obstacles = g.walls;
+  spec.dt = 1.0;
+  spec.horizon = 10;
+  return spec;
+}
+
+Eigen::VectorXd Theta(const PaperGame& g) { return Eigen::Map<const Eigen::VectorXd>(g.theta.data(), g.theta.size()); }
+
+struct Config {
+  DynamicsKind dynamics;
+  NashKind nash;
+};
+
+std::string ConfigName(const ::testing::TestParamInfo<Config>& info) {
+  return std::string(DynamicsKindName(info.param.dynamics)) + "_" + std::string(NashKindName(info.param.nash));
+}
+
+class SolverOnPaperGames : public ::testing::TestWithParam<Config> {};
+
+TEST_P(SolverOnPaperGames, ConvergesFromColdStartToTightTolerance) {
+  for (const PaperGame& g : PaperGames()) {
+    IlqSolverParams params;
+    params.nash = GetParam().nash;
+    auto solver = IlqGameSolver::Create(SpecFor(g, GetParam().dynamics), params).value();
+    Eigen::VectorXd x0;
+    Eigen::MatrixXd u0;
+    solver->JointState(g.agents, &x0);
+    solver->ColdStartControls(g.agents, &u0);
+    const GameSolution& s = solver->Solve(x0, Theta(g), u0);
+    EXPECT_EQ(s.status, SolveStatus::kConverged) << g.name << ": " << s.message << " step " << s.step_norm;
+    EXPECT_LT(s.step_norm, 1e-4) << g.name;
+    EXPECT_TRUE(s.states.allFinite());
+    EXPECT_TRUE(s.states.col(0).isApprox(x0)) << "knot 0 is the initial state";
+    EXPECT_EQ(static_cast<int>(s.log.size()), s.iterations);
+  }
+}
+
+// No player lowers its own cost by a unilateral change: open-loop — the others' control
+// sequences fixed; feedback — the others keep their feedback strategies u_j = ū_j − P_j(x − x̄).
+TEST_P(SolverOnPaperGames, NoPlayerGainsByUnilateralDeviation) {
+  std::mt19937_64 rng(42);
+  std::normal_distribution<double> normal;
+  for (const PaperGame& g : PaperGames()) {
+    IlqSolverParams params;
+    params.nash = GetParam().nash;
+    auto solver = IlqGameSolver::Create(SpecFor(g, GetParam().dynamics), params).value();
+    Eigen::VectorXd x0;
+    Eigen::MatrixXd u0;
+    solver->JointState(g.agents, &x0);
+    solver->ColdStartControls(g.agents, &u0);
+    const GameSolution& s = solver->Solve(x0, Theta(g), u0);
+    ASSERT_TRUE(s.converged()) << g.name;
+    const Eigen::MatrixXd xs = s.states, us = s.controls;
+    const Eigen::VectorXd costs = s.costs;
+    const LqStrategy strategy = solver->strategy();
+    const JointDynamics& dyn = solver->dynamics();
+    const int T = solver->horizon(), N = dyn.num_agents();
+    for (int i = 0; i < N; ++i) {
+      for (int trial = 0; trial < 50; ++trial) {
+        Eigen::MatrixXd delta = Eigen::MatrixXd::Zero(dyn.control_dim(), T);
+        for (int k = 0; k < T; ++k) delta.col(k).segment<2>(2 * i) << normal(rng), normal(rng);
+        delta *= 0.05 / delta.cwiseAbs().maxCoeff();
+        Eigen::MatrixXd x(dyn.state_dim(), T + 1), u(dyn.control_dim(), T);
+        x.col(0) = x0;
+        for (int k = 0; k < T; ++k) {
+          u.col(k) = us.col(k);
+          if (params.nash == NashKind::kFeedback) u.col(k) -= strategy.P[k] * (x.col(k) - xs.col(k));
+          u.col(k).segment<2>(2 * i) = us.col(k).segment<2>(2 * i) + delta.col(k).segment<2>(2 * i);
+          dyn.Step(x.col(k), u.col(k), x.col(k + 1));
+        }
+        Eigen::VectorXd deviated(N);
+        solver->costs().TrajectoryCosts(x, u, Theta(g), deviated);
+        EXPECT_GE(deviated[i], costs[i] - 1e-6 * std::max(1.0, std::abs(costs[i])))
+            << g.name << " player " << i << " trial " << trial;
+      }
+    }
+  }
+}
+
+TEST_P(SolverOnPaperGames, WarmStartFromShiftedSolutionNeedsFewerIterations) {
+  for (const PaperGame& g : PaperGames()) {
+    IlqSolverParams params;
+    params.nash = GetParam().nash;
+    auto solver = IlqGameSolver::Create(SpecFor(g, GetParam().dynamics), params).value();
+    Eigen::VectorXd x0;
+    Eigen::MatrixXd u0;
+    solver->JointState(g.agents, &x0);
+    solver->ColdStartControls(g.agents, &u0);
+    const GameSolution& first = solver->Solve(x0, Theta(g), u0);
+    ASSERT_TRUE(first.converged()) << g.name;
+    const int cold_iterations = first.iterations;
+    // The agents follow the equilibrium for one step; re-solve from there.
+    const Eigen::VectorXd x1 = first.states.col(1);
+    Eigen::MatrixXd warm;
+    solver->ShiftedControls(first.controls, 1, &warm);
+    const GameSolution& second = solver->Solve(x1, Theta(g), warm);
+    EXPECT_TRUE(second.converged()) << g.name << ": " << second.message;
+    EXPECT_LT(second.iterations, cold_iterations) << g.name;
+  }
+}
+
+TEST_P(SolverOnPaperGames, SolveDoesNotAllocate) {
+  const PaperGame g = PaperGames()[1];  // corridor: three players, walls
+  IlqSolverParams params;
+  params.nash = GetParam().nash;
+  auto solver = IlqGameSolver::Create(SpecFor(g, GetParam().dynamics), params).value();
+  Eigen::VectorXd x0;
+  Eigen::MatrixXd u0;
+  solver->JointState(g.agents, &x0);
+  solver->ColdStartControls(g.agents, &u0);
+  const Eigen::VectorXd theta = Theta(g);
+  solver->Solve(x0, theta, u0);  // first solve: lazily sized internals, if any
+  const long before = g_allocations.load();
+  const GameSolution& s = solver->Solve(x0, theta, u0);
+  const long after = g_allocations.load();
+  EXPECT_GT(s.iterations, 1);
+  EXPECT_EQ(after - before, 0) << "heap allocations during Solve";
+}
+
+INSTANTIATE_TEST_SUITE_P(Configs, SolverOnPaperGames,
+                         ::testing::Values(Config{DynamicsKind::kSingleIntegrator, NashKind::kOpenLoop},
+                                           Config{DynamicsKind::kSingleIntegrator, NashKind::kFeedback},
+                                           Config{DynamicsKind::kDoubleIntegrator, NashKind::kOpenLoop},
+                                           Config{DynamicsKind::kDoubleIntegrator, NashKind::kFeedback}),
+                         ConfigName);
+
+// A game without interaction is an LQ game: one iteration solves it exactly.
+TEST(IlqGameSolver, DecoupledQuadraticGameConvergesInOneStep) {
+  PaperGame g = PaperGames()[0];
+  GameSpec spec = SpecFor(g, DynamicsKind::kDoubleIntegrator);
+  spec.costs.activation_smoothing = 0.0;
+  IlqSolverParams params;
+  params.trust_region = 1e6;  // let the first (exact) step be taken in full
+  auto solver = IlqGameSolver::Create(spec, params).value();
+  Eigen::VectorXd x0;
+  Eigen::MatrixXd u0;
+  solver->JointState(g.agents, &x0);
+  solver->ColdStartControls(g.agents, &u0);
+  Eigen::VectorXd theta(4);
+  theta << 100.0, 0.0, 100.0, 0.0;  // no speed limit reached, no preferred distance
+  const GameSolution& s = solver->Solve(x0, theta, u0);
+  ASSERT_TRUE(s.converged());
+  EXPECT_EQ(s.iterations, 2);  // the step, then the check that the next step is zero
+  EXPECT_LT(s.residual, 1e-8);
+}
+
+TEST(IlqGameSolver, BudgetsAreReportedAsSuch) {
+  PaperGame g = PaperGames()[1];
+  IlqSolverParams params;
+  params.max_iterations = 2;
+  auto solver = IlqGameSolver::Create(SpecFor(g, DynamicsKind::kSingleIntegrator), params).value();
+  Eigen::VectorXd x0;
+  Eigen::MatrixXd u0;
+  solver->JointState(g.agents, &x0);
+  solver->ColdStartControls(g.agents, &u0);
+  EXPECT_EQ(solver->Solve(x0, Theta(g), u0).status, SolveStatus::kMaxIterations);
+  EXPECT_TRUE(solver->Solve(x0, Theta(g), u0).states.allFinite());
+
+  params.max_iterations = 100000;
+  params.max_time_s = 1e-7;
+  auto timed = IlqGameSolver::Create(SpecFor(g, DynamicsKind::kSingleIntegrator), params).value();
+  const GameSolution& s = timed->Solve(x0, Theta(g), u0);
+  EXPECT_EQ(s.status, SolveStatus::kMaxTime);
+  EXPECT_EQ(s.iterations, 1);
+}
+
+TEST(IlqGameSolver, BadInputIsANumericalFailureWithAMessageNotNaN) {
+  PaperGame g = PaperGames()[0];
+  auto solver = IlqGameSolver::Create(SpecFor(g, DynamicsKind::kDoubleIntegrator), {}).value();
+  Eigen::VectorXd x0;
+  Eigen::MatrixXd u0;
+  solver->JointState(g.agents, &x0);
+  solver->ColdStartControls(g.agents, &u0);
+  Eigen::VectorXd nan_theta = Theta(g);
+  nan_theta[1] = std::numeric_limits<double>::quiet_NaN();
+  const GameSolution& a = solver->Solve(x0, nan_theta, u0);
+  EXPECT_EQ(a.status, SolveStatus::kNumericalFailure);
+  EXPECT_NE(a.message.find("theta"), std::string::npos) << a.message;
+  const GameSolution& b = solver->Solve(Eigen::VectorXd::Zero(3), Theta(g), u0);
+  EXPECT_EQ(b.status, SolveStatus::kNumericalFailure);
+  EXPECT_NE(b.message.find("x0"), std::string::npos) << b.message;
+  Eigen::VectorXd inf_x = x0;
+  inf_x[0] = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(solver->Solve(inf_x, Theta(g), u0).status, SolveStatus::kNumericalFailure);
+}
+
+TEST(IlqGameSolver, InvalidSpecsAndParamsAreRejected) {
+  PaperGame g = PaperGames()[0];
+  GameSpec spec = SpecFor(g, DynamicsKind::kDoubleIntegrator);
+  spec.goals.pop_back();
+  EXPECT_EQ(IlqGameSolver::Create(spec, {}).status().code(), absl::StatusCode::kInvalidArgument);
+  spec = SpecFor(g, DynamicsKind::kDoubleIntegrator);
+  spec.costs.weights.control = 0.0;
+  EXPECT_EQ(IlqGameSolver::Create(spec, {}).status().code(), absl::StatusCode::kInvalidArgument);
+  IlqSolverParams params;
+  params.tolerance = 0.0;
+  EXPECT_EQ(IlqGameSolver::Create(SpecFor(g, DynamicsKind::kDoubleIntegrator), params).status().code(),
+            absl::StatusCode::kInvalidArgument);
+}
+
+}  // namespace
+}  // namespace atom
