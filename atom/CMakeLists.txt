@@ -7,6 +7,10 @@ add_library(atom
   game_costs.cc
   lq_game.cc
   ilq_game_solver.cc
+  ukf.cc
+  social_force.cc
+  cv_predictor.cc
+  sf_predictor.cc
 )
 target_include_directories(atom PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(atom
