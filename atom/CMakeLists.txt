@@ -3,10 +3,15 @@ add_library(atom
   types.cc
   geometry.cc
   predictor.cc
+  metrics.cc
   dynamics.cc
+  navigation.cc
   game_costs.cc
   lq_game.cc
   ilq_game_solver.cc
+  thread_pool.cc
+  atom_predictor.cc
+  predictors.cc
   ukf.cc
   social_force.cc
   cv_predictor.cc

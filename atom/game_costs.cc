@@ -9,6 +9,7 @@ namespace atom {
 namespace {
 
 constexpr double kTiny = 1e-9;
+constexpr double kMinLeg = 0.05;  // m
 
 bool Finite(const Vec2& v) { return std::isfinite(v.x()) && std::isfinite(v.y()); }
 
@@ -81,7 +82,31 @@ absl::Status ValidateTheta(const GameSpec& spec, const Eigen::VectorXd& theta) {
   return absl::OkStatus();
 }
 
-GameCosts::GameCosts(const GameSpec& spec, const JointDynamics& dynamics) : spec_(spec), dynamics_(dynamics) {}
+GameCostParams AuthorsGameCostParams() {
+  GameCostParams params;
+  params.weights.speed = 1000.0;
+  params.goal_shape = GoalCostShape::kQuadratic;
+  params.goal_time_weighted = true;
+  params.activation_smoothing = 0.0;
+  return params;
+}
+
+GameCosts::GameCosts(const GameSpec& spec, const JointDynamics& dynamics) : spec_(spec), dynamics_(dynamics) {
+  if (spec_.costs.route_around_obstacles && !spec_.obstacles.empty()) {
+    for (int i = 0; i < spec_.num_agents(); ++i) {
+      routes_.emplace_back(spec_.obstacles, spec_.goals[i], spec_.radii[i] + spec_.costs.obstacle_margin);
+    }
+  }
+}
+
+ShortestPathField::Query GameCosts::GoalDistance(int i, const Vec2& p) const {
+  if (!routes_.empty()) return routes_[i].At(p);
+  ShortestPathField::Query q;
+  const Vec2 diff = p - spec_.goals[i];
+  q.distance = q.leg = diff.norm();
+  if (q.leg > 0.0) q.gradient = diff / q.leg;
+  return q;
+}
 
 double GameCosts::GoalWeight(int k) const {
   const double w = spec_.costs.weights.goal;
@@ -94,7 +119,7 @@ double GameCosts::StateCost(int i, int k, const Eigen::Ref<const Eigen::VectorXd
   const GameCostParams& c = spec_.costs;
   const double delta = c.activation_smoothing;
   const Vec2 p = dynamics_.Position(x, i);
-  const double r_goal = (p - spec_.goals[i]).norm();
+  const double r_goal = GoalDistance(i, p).distance;
   const double wg = GoalWeight(k);
   value += c.goal_shape == GoalCostShape::kQuadratic
                ? 0.5 * wg * r_goal * r_goal
@@ -144,16 +169,28 @@ void GameCosts::AddStateDerivatives(int i, int k, const Eigen::Ref<const Eigen::
   const int o = dynamics_.StateOffset(i);
   const Vec2 p = dynamics_.Position(x, i);
 
-  // Goal.
+  // Goal: φ(D) with ∇D = e (unit) and ∇²D = (I − eeᵀ)/leg (navigation.h).
   const double wg = GoalWeight(k);
-  const Vec2 dg = p - spec_.goals[i];
+  const ShortestPathField::Query goal = GoalDistance(i, p);
+  const double D = goal.distance;
+  double d1, d2, d1_over_D;  // φ'(D), φ''(D), φ'(D)/D (finite as D → 0)
   if (c.goal_shape == GoalCostShape::kQuadratic) {
-    q.segment<2>(o) += wg * dg;
-    if (Q) Q->block<2, 2>(o, o).diagonal().array() += wg;
+    d1 = D;
+    d2 = 1.0;
+    d1_over_D = 1.0;
   } else {
-    const double root = std::sqrt(dg.squaredNorm() + c.goal_epsilon * c.goal_epsilon);
-    q.segment<2>(o) += (wg / root) * dg;
-    if (Q) Q->block<2, 2>(o, o) += (wg / root) * (Eigen::Matrix2d::Identity() - dg * dg.transpose() / (root * root));
+    const double root = std::sqrt(D * D + c.goal_epsilon * c.goal_epsilon);
+    d1 = D / root;
+    d2 = c.goal_epsilon * c.goal_epsilon / (root * root * root);
+    d1_over_D = 1.0 / root;
+  }
+  q.segment<2>(o) += wg * d1 * goal.gradient;
+  if (Q) {
+    const Eigen::Matrix2d eet = goal.gradient * goal.gradient.transpose();
+    // Heading for a corner, the tangential curvature φ'/leg grows without bound as the agent
+    // reaches it: capped at a 5 cm leg.
+    const double curvature = goal.direct ? d1_over_D : d1 / std::max(goal.leg, kMinLeg);
+    Q->block<2, 2>(o, o) += wg * (d2 * eet + curvature * (Eigen::Matrix2d::Identity() - eet));
   }
 
   // Speed (state-velocity models).

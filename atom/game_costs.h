@@ -4,7 +4,9 @@
 //
 // with x_0 the observed joint state (not costed), knot k at time t + k·dt, and
 //
-//   goal       w_g·ω_k·φ(‖p_i − g_i‖)       ω_k = k/T (time-weighted, the authors' 0.1·k at T = 10) or 1
+//   goal       w_g·ω_k·φ(D_i(p_i))         ω_k = k/T (time-weighted, the authors' 0.1·k at T = 10) or 1;
+//                                          D_i = ‖p_i − g_i‖, or with walls the shortest-path length
+//                                          around them (atom/navigation.h, route_around_obstacles)
 //                                          φ(r) = ½r² (quadratic) or √(r² + ε²) − ε (distance:
 //                                          a pull of constant strength w_g, the robust choice)
 //   speed      w_v·h(‖v_i‖ − v_max,i)       (v_i = u_i for a single integrator, the state velocity
@@ -40,6 +42,7 @@
 
 #include "absl/status/status.h"
 #include "atom/dynamics.h"
+#include "atom/navigation.h"
 #include "atom/types.h"
 
 namespace atom {
@@ -47,23 +50,33 @@ namespace atom {
 enum class GoalCostShape : std::uint8_t { kQuadratic = 0, kDistance = 1 };
 enum class HessianMode : std::uint8_t { kGaussNewton = 0, kExact = 1 };
 
+// Defaults: the authors' weights (authors-code-notes §1.4) except the speed weight, 10× theirs.
+// With their quadratic goal the pull on the first control grows with the distance to the goal
+// (measured: 7 m/s against v_max = 0.6 with a goal 60 m away), so v_max loses its meaning and
+// cannot be identified; the distance-shaped goal pulls with constant strength (≤ Σ_k w_g·ω_k ≈
+// 5.5·w_g on u_0), and w_v = 10⁴ keeps the overshoot of v_max below 0.03 m/s.
+// AuthorsGameCostParams() gives their exact model.
 struct GameWeights {
   double goal = 50.0;        // w_g
   double control = 10.0;     // w_c
-  double speed = 1000.0;     // w_v
+  double speed = 1e4;        // w_v (authors: 1000)
   double proximity = 600.0;  // w_s
   double obstacle = 1500.0;  // w_o
 };
 
 struct GameCostParams {
   GameWeights weights;
-  GoalCostShape goal_shape = GoalCostShape::kQuadratic;
+  GoalCostShape goal_shape = GoalCostShape::kDistance;  // authors: kQuadratic
   double goal_epsilon = 0.2;        // m, smoothing of the distance-shaped goal near the goal
   bool goal_time_weighted = true;   // ω_k = k/T
   double obstacle_margin = 0.1;     // m, added to the agent radius
   double activation_smoothing = 0.1;  // δ of h, in the unit of each violation (m/s or m); 0 = exact hinge
+  bool route_around_obstacles = true;  // goal distance around the walls (navigation.h) instead of straight
   HessianMode hessian = HessianMode::kGaussNewton;
 };
+
+// The authors' game: quadratic time-weighted goal, speed weight 1000, plain hinges.
+GameCostParams AuthorsGameCostParams();
 
 // Everything that defines one game except θ and the initial state.
 struct GameSpec {
@@ -112,9 +125,11 @@ class GameCosts {
 
  private:
   double GoalWeight(int k) const;
+  ShortestPathField::Query GoalDistance(int agent, const Vec2& p) const;
 
   const GameSpec& spec_;
   const JointDynamics& dynamics_;
+  std::vector<ShortestPathField> routes_;  // per agent, when routing around obstacles
 };
 
 }  // namespace atom

@@ -41,9 +41,11 @@ struct JointObservation {
 
 // Summary of the game solve behind a prediction (empty for predictors without one).
 struct SolverSummary {
-  std::string status;  // "converged", "max_iterations", "max_time", "line_search_failed", "numerical_failure"; "" if none
+  std::string status;  // "converged", "max_iterations", "max_time", "numerical_failure"; "" if none
   int iterations = 0;
-  double residual = 0.0;  // first-order (Nash stationarity) residual at the returned solution
+  double residual = 0.0;             // first-order (Nash stationarity) residual at the returned solution
+  int unconverged_sigma_solves = 0;  // AToM: sigma-point solves of this step's update that did not converge
+  std::string message;               // why a solve or the belief update failed; "" if nothing did
 };
 
 struct Prediction {

@@ -1,1 +1,2 @@
 # clients: C++ client library, atom-bench, atom-bridge, python package.
+add_subdirectory(bench)

@@ -1,1 +1,30 @@
 # env: the simulated world (Box2D), scenarios, behaviour models, the gym-style Env.
+# Knows nothing of gRPC; the scenario proto is converted to plain structs in the loader.
+
+# The built-in scenario files, embedded into the library (binaries work from any directory).
+set(ATOM_SCENARIO_FILES
+  ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/exchange.textproto
+  ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/corridor.textproto
+  ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/doorway.textproto)
+set(ATOM_BUILTIN_SCENARIOS_CC ${CMAKE_CURRENT_BINARY_DIR}/builtin_scenarios.cc)
+add_custom_command(
+  OUTPUT ${ATOM_BUILTIN_SCENARIOS_CC}
+  COMMAND ${CMAKE_COMMAND} -DOUTPUT=${ATOM_BUILTIN_SCENARIOS_CC} "-DINPUTS=${ATOM_SCENARIO_FILES}"
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_files.cmake
+  DEPENDS ${ATOM_SCENARIO_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/embed_files.cmake
+  COMMENT "Embedding the built-in scenarios"
+  VERBATIM)
+
+add_library(atom_env
+  behavior.cc
+  env.cc
+  physics_world.cc
+  scenario.cc
+  scenario_loader.cc
+  scripted_path.cc
+  ${ATOM_BUILTIN_SCENARIOS_CC}
+)
+target_include_directories(atom_env PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(atom_env
+  PUBLIC atom atom_scenario_proto box2d::box2d absl::status absl::statusor absl::span
+  PRIVATE atom_warnings absl::strings absl::str_format)

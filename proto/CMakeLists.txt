@@ -1,1 +1,22 @@
 # proto: the public contract, package atom.v1.
+#
+# Generated code lands in ${CMAKE_CURRENT_BINARY_DIR} mirroring the import path, so a message
+# defined in proto/atom/v1/foo.proto is included as "atom/v1/foo.pb.h" and imported by other
+# protos as "atom/v1/foo.proto".
+#
+# atom_proto_library(NAME PROTOS file... [DEPS target...]): one static library of generated
+# message code. gRPC services (later) add their own target with protobuf_generate's PLUGIN
+# option on top of the message library they extend.
+function(atom_proto_library name)
+  cmake_parse_arguments(ARG "" "" "PROTOS;DEPS" ${ARGN})
+  add_library(${name} STATIC ${ARG_PROTOS})
+  protobuf_generate(TARGET ${name} LANGUAGE cpp
+    IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}
+    PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR})
+  target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+  target_link_libraries(${name} PUBLIC protobuf::libprotobuf ${ARG_DEPS})
+  set_target_properties(${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endfunction()
+
+# Scenario schema only (no gRPC): used by env/ and by the server's EnvService.
+atom_proto_library(atom_scenario_proto PROTOS atom/v1/scenario.proto)

@@ -32,10 +32,9 @@ GameSpec PaperGame(const std::string& problem) {
   spec.radii.assign(spec.goals.size(), 0.25);
   spec.dt = 1.0;
   spec.horizon = 10;
+  spec.costs = AuthorsGameCostParams();
   spec.costs.goal_time_weighted = false;  // upstream ilqgames: plain quadratic goal at every knot
-  spec.costs.goal_shape = GoalCostShape::kQuadratic;
   spec.costs.hessian = HessianMode::kExact;
-  spec.costs.activation_smoothing = 0.0;  // ilqgames' plain one-sided quadratics
   return spec;
 }
 

@@ -1,0 +1,105 @@
+// AToM: Adaptive Theory-of-Mind prediction (Liao et al.). The human's internal model is the
+// game of atom/game_costs.h with behavioural parameters θ = [v_max,i, d_i] for every agent,
+// the robot included (the human's belief about the robot); an unscented Kalman filter tracks θ.
+//
+// Per Observe(x_t), t ≥ 1 of a round (Algorithm 1 of the paper, update before predict):
+//   predict  θ⁻ = θ̂_{t-1},  P⁻ = P_{t-1} + Q                         (random walk)
+//   measure  for every sigma point θ_j of (θ⁻, P⁻), clamped to [θ_min, θ_max]:
+//              solve the game from x_{t-1} with θ_j (warm-started from the prediction made at
+//              t-1) and take the predicted next joint state
+//              h(θ_j) = [p_i(t_1), v_i(t_1)]_i   (positions, then velocities, agent-major)
+//   update   UKF with the observed z = [p_i(t), v_i(t)]_i and noise R = diag(σ_p², σ_p², σ_v², σ_v²)…
+//   predict  solve the game from x_t with θ̂_t (warm-started from the previous solution shifted
+//            by one knot) → every agent's trajectory over the horizon.
+// At t = 0 of a round there is no transition: only the prediction (cold start). θ̂ and P
+// persist across rounds; BeginRound() only forgets x_{t-1}.
+//
+// Keeping θ physical: the sigma points are clamped to [θ_min, θ_max] before the game is solved
+// (ukf.h "Bounds") and the posterior mean is projected into the box.
+//
+// game_static is this predictor with adapt = false: θ stays at the prior (the ablation).
+#pragma once
+
+#include <memory>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "absl/status/statusor.h"
+#include "atom/dynamics.h"
+#include "atom/game_costs.h"
+#include "atom/ilq_game_solver.h"
+#include "atom/predictor.h"
+#include "atom/thread_pool.h"
+#include "atom/ukf.h"
+
+namespace atom {
+
+// θ for one agent.
+struct BehaviourParams {
+  double v_max = 0.8;               // m/s
+  double preferred_distance = 2.0;  // m
+};
+
+struct AtomPredictorParams {
+  DynamicsKind dynamics = DynamicsKind::kSingleIntegrator;
+  NashKind nash = NashKind::kOpenLoop;
+  GameCostParams costs;
+  IlqSolverParams solver;
+
+  // Prior θ: per agent if `priors` is non-empty (one entry per agent), else by kind.
+  BehaviourParams human_prior = {0.8, 2.0};
+  BehaviourParams robot_prior = {0.8, 2.0};
+  std::vector<BehaviourParams> priors;
+  BehaviourParams prior_sd = {0.3, 0.5};          // initial covariance P0 = diag(sd²)
+  BehaviourParams process_sd = {0.03, 0.05};      // per step: Q = diag(sd²)
+  double position_noise_sd = 0.1;                 // m,   measurement noise R
+  double velocity_noise_sd = 0.2;                 // m/s
+  BehaviourParams theta_min = {0.05, 0.0};
+  BehaviourParams theta_max = {3.0, 6.0};
+  UkfParams ukf = {0.5, 2.0, 0.0};
+  bool adapt = true;                      // false: game_static
+  bool reset_covariance_each_step = false;  // the authors' variant: P ← P0 before every update
+  int threads = 1;                        // sigma-point solves in parallel (1 = inline)
+};
+
+class AtomPredictor final : public Predictor {
+ public:
+  static absl::StatusOr<std::unique_ptr<AtomPredictor>> Create(const SceneSpec& scene,
+                                                               const AtomPredictorParams& params = {});
+
+  std::string_view Kind() const override { return params_.adapt ? "atom" : "game_static"; }
+  const SceneSpec& Scene() const override { return scene_; }
+  void BeginRound() override;
+  absl::StatusOr<Prediction> Observe(const JointObservation& obs) override;
+
+  const Eigen::VectorXd& theta() const { return filter_->mean(); }
+  const Eigen::MatrixXd& theta_covariance() const { return filter_->covariance(); }
+  const AtomPredictorParams& params() const { return params_; }
+
+ private:
+  AtomPredictor(SceneSpec scene, AtomPredictorParams params);
+  absl::Status Initialize();
+  // UKF update from the transition previous_state_ → obs.
+  absl::Status UpdateBelief(const JointObservation& obs, int* unconverged);
+  void MeasurementOf(const IlqGameSolver& solver, const GameSolution& solution, Eigen::Ref<Eigen::VectorXd> z) const;
+
+  SceneSpec scene_;
+  AtomPredictorParams params_;
+  std::unique_ptr<ThreadPool> pool_;
+  std::vector<std::unique_ptr<IlqGameSolver>> solvers_;  // one per worker; [0] also predicts
+  std::unique_ptr<UnscentedKalmanFilter> filter_;
+  Eigen::MatrixXd P0_, Q_, R_;
+
+  bool has_previous_ = false;
+  int step_ = 0;
+  Eigen::VectorXd previous_state_;     // joint game state x_{t-1}
+  Eigen::MatrixXd previous_controls_;  // the equilibrium controls predicted from x_{t-1}
+  Eigen::VectorXd previous_measurement_;  // h(θ̂_{t-1}) of that prediction: the centre sigma point's
+  Eigen::VectorXd previous_theta_;        // the θ it was solved with
+  Eigen::MatrixXd warm_, sigma_measurements_;
+  Eigen::VectorXd x_, z_, theta_;
+};
+
+}  // namespace atom

@@ -1,0 +1,43 @@
+// BM_EnvStep/<scenario>: one Env::Step (one control period: physics substeps, behaviours,
+// collision checks, observation) with a go-to-goal robot, in-process. When the round ends the
+// next round is reset inside the timed loop (amortised over the round's steps), as an RL
+// client's loop would; items_per_second is the sustained step rate.
+#include <benchmark/benchmark.h>
+
+#include <cstdlib>
+
+#include "env/env.h"
+
+namespace {
+
+void BM_EnvStep(benchmark::State& state, const char* scenario) {
+  absl::StatusOr<atom::env::Env> env = atom::env::MakeEnv(scenario);
+  if (!env.ok()) {
+    state.SkipWithError(std::string(env.status().message()).c_str());
+    return;
+  }
+  const int robot = env->Spec().robot;
+  const double vmax = env->Spec().robot_max_speed;
+  if (!env->Reset(0).ok()) std::abort();
+  std::int64_t resets = 0;
+  for (auto _ : state) {
+    const atom::env::AgentObservation& r = env->observation().agents[robot];
+    const atom::Vec2 d = r.goal - r.position;
+    const double n = d.norm();
+    const atom::Vec2 action = n > 1e-9 ? atom::Vec2(d * (std::min(vmax, n) / n)) : atom::Vec2::Zero();
+    absl::StatusOr<atom::env::StepResult> s = env->Step(action);
+    benchmark::DoNotOptimize(s);
+    if (s->terminated || s->truncated) {
+      if (!env->Reset().ok()) std::abort();
+      ++resets;
+    }
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.counters["resets"] = benchmark::Counter(static_cast<double>(resets));
+}
+
+BENCHMARK_CAPTURE(BM_EnvStep, exchange, "exchange");
+BENCHMARK_CAPTURE(BM_EnvStep, corridor, "corridor");
+BENCHMARK_CAPTURE(BM_EnvStep, doorway, "doorway");
+
+}  // namespace

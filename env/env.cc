@@ -1,0 +1,465 @@
+#include "env/env.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "atom/social_force.h"
+#include "env/behavior.h"
+#include "env/physics_world.h"
+#include "env/random.h"
+#include "env/scenario_loader.h"
+
+namespace atom::env {
+namespace {
+
+constexpr float kInfF = std::numeric_limits<float>::infinity();
+constexpr std::uint64_t kDefaultSeed = 0;
+
+EnvSpec MakeEnvSpec(const ScenarioSpec& s) {
+  EnvSpec spec;
+  spec.scenario = s.name;
+  spec.dt = s.dt;
+  spec.num_rounds = s.num_rounds();
+  spec.robot = s.robot_index();
+  spec.robot_max_speed = s.robot_max_speed();
+  spec.goal_tolerance = s.goal_tolerance;
+  spec.collision_distance = s.collision_distance;
+  double max_radius = 0.0;
+  for (const AgentSpec& a : s.agents) {
+    spec.agents.push_back({a.name, a.kind, a.radius, a.max_speed});
+    max_radius = std::max(max_radius, a.radius);
+  }
+  bool any_unbounded_round = false;
+  int max_steps = 0;
+  for (const RoundSpec& r : s.rounds) {
+    spec.max_steps.push_back(r.max_steps);
+    if (r.max_steps == 0) any_unbounded_round = true;
+    max_steps = std::max(max_steps, r.max_steps);
+  }
+  const int n = s.num_agents();
+  spec.observation_size = kObsHeaderSize + kObsPerAgent * n;
+  auto& lo = spec.observation_low;
+  auto& hi = spec.observation_high;
+  lo.assign(spec.observation_size, -kInfF);
+  hi.assign(spec.observation_size, kInfF);
+  lo[0] = 0.0f;
+  hi[0] = static_cast<float>(s.num_rounds() - 1);
+  lo[1] = 0.0f;
+  hi[1] = any_unbounded_round ? kInfF : static_cast<float>(max_steps);
+  lo[2] = 0.0f;
+  hi[2] = any_unbounded_round ? kInfF : static_cast<float>(max_steps * s.dt);
+  const Vec2 bmin = s.bounds.min, bmax = s.bounds.max;
+  for (int i = 0; i < n; ++i) {
+    const int o = ObsAgentOffset(i);
+    if (s.bounds.solid) {
+      lo[o + 0] = static_cast<float>(bmin.x());
+      hi[o + 0] = static_cast<float>(bmax.x());
+      lo[o + 1] = static_cast<float>(bmin.y());
+      hi[o + 1] = static_cast<float>(bmax.y());
+    }
+    lo[o + 4] = static_cast<float>(bmin.x());
+    hi[o + 4] = static_cast<float>(bmax.x());
+    lo[o + 5] = static_cast<float>(bmin.y());
+    hi[o + 5] = static_cast<float>(bmax.y());
+    lo[o + 6] = 0.0f;
+    hi[o + 6] = static_cast<float>(max_radius);
+    lo[o + 7] = 0.0f;
+    hi[o + 7] = 1.0f;
+  }
+  const float v = static_cast<float>(s.robot_max_speed());
+  spec.action_low = {-v, -v};
+  spec.action_high = {v, v};
+  return spec;
+}
+
+}  // namespace
+
+struct Env::State {
+  explicit State(const ScenarioSpec& s) : world(s), obstacles(s.Obstacles()) {}
+
+  PhysicsWorld world;
+  ObstacleMap obstacles;  // for the social-force model (walls + solid bounds)
+  Rng rng{kDefaultSeed};
+  std::uint64_t seed = kDefaultSeed;
+
+  int round = -1;
+  int step = 0;
+  bool over = true;
+  int round_collisions = 0;
+  bool any_scripted = false;
+  bool any_force = false;
+
+  std::vector<std::unique_ptr<HumanModel>> models;  // per agent; null for the robot
+  std::vector<SocialForceHuman*> force_models;      // per agent; null unless social_force
+  std::vector<PhysicsWorld::BodyMode> modes;
+  std::vector<AgentState> agents;  // knot k: position, mean velocity of the last step
+  std::vector<Vec2> previous;      // positions at knot k while stepping
+  std::vector<Vec2> targets;       // kinematic humans: position at knot k+1
+  std::vector<double> radii;
+  std::vector<std::uint8_t> colliding;  // N×N pair state, for edge-triggered events
+  std::vector<SocialForceAgent> sf_agents;
+  std::vector<Vec2> sf_scratch;
+
+  Observation obs;
+  StepInfo info;
+  ResetInfo reset_info;
+};
+
+Env::Env(EnvSpec spec, ScenarioSpec scenario)
+    : spec_(std::move(spec)), scenario_(std::move(scenario)), state_(std::make_unique<State>(scenario_)) {
+  State& s = *state_;
+  const int n = scenario_.num_agents();
+  s.models.resize(n);
+  s.force_models.assign(n, nullptr);
+  s.modes.assign(n, PhysicsWorld::BodyMode::kDynamic);
+  s.agents.resize(n);
+  s.previous.resize(n);
+  s.targets.resize(n);
+  for (const AgentSpec& a : scenario_.agents) s.radii.push_back(a.radius);
+  s.colliding.assign(n * n, 0);
+  s.sf_agents.resize(n);
+  s.sf_scratch.resize(n);
+  s.obs.agents.resize(n);
+  s.obs.flat.assign(spec_.observation_size, 0.0f);
+  s.info.humans.resize(n);
+  // Enough for every pair colliding in every substep; no allocation in Step.
+  s.info.collisions.reserve(static_cast<size_t>(n) * n * scenario_.physics_substeps + 1);
+}
+
+Env::Env(Env&&) noexcept = default;
+Env& Env::operator=(Env&&) noexcept = default;
+Env::~Env() = default;
+
+absl::StatusOr<Env> Env::Create(ScenarioSpec spec) {
+  if (absl::Status status = ValidateScenario(spec); !status.ok()) return status;
+  EnvSpec env_spec = MakeEnvSpec(spec);
+  return Env(std::move(env_spec), std::move(spec));
+}
+
+absl::StatusOr<Env> MakeEnv(std::string_view scenario_name_or_path) {
+  absl::StatusOr<ScenarioSpec> spec = LoadScenario(scenario_name_or_path);
+  if (!spec.ok()) return spec.status();
+  return Env::Create(*std::move(spec));
+}
+
+const Observation& Env::observation() const { return state_->obs; }
+int Env::round() const { return state_->round; }
+int Env::step() const { return state_->step; }
+bool Env::episode_over() const { return state_->over; }
+
+const Path2& Env::ScriptOf(int agent) const {
+  static const Path2 kEmpty;
+  if (agent < 0 || agent >= scenario_.num_agents() || state_->models[agent] == nullptr) return kEmpty;
+  return state_->models[agent]->script();
+}
+
+namespace {
+
+void FillObservation(const ScenarioSpec& scenario, int round, int step, absl::Span<const AgentState> agents,
+                     Observation* obs) {
+  obs->round = round;
+  obs->step = step;
+  obs->time = step * scenario.dt;
+  float* f = obs->flat.data();
+  f[0] = static_cast<float>(round);
+  f[1] = static_cast<float>(step);
+  f[2] = static_cast<float>(obs->time);
+  for (int i = 0; i < scenario.num_agents(); ++i) {
+    const AgentSpec& a = scenario.agents[i];
+    AgentObservation& o = obs->agents[i];
+    o.position = agents[i].position;
+    o.velocity = agents[i].velocity;
+    o.goal = a.goal;
+    o.radius = a.radius;
+    o.kind = a.kind;
+    float* g = f + ObsAgentOffset(i);
+    g[0] = static_cast<float>(o.position.x());
+    g[1] = static_cast<float>(o.position.y());
+    g[2] = static_cast<float>(o.velocity.x());
+    g[3] = static_cast<float>(o.velocity.y());
+    g[4] = static_cast<float>(o.goal.x());
+    g[5] = static_cast<float>(o.goal.y());
+    g[6] = static_cast<float>(o.radius);
+    g[7] = a.kind == AgentKind::kRobot ? 0.0f : 1.0f;
+  }
+}
+
+}  // namespace
+
+absl::StatusOr<ResetResult> Env::Reset(std::optional<std::uint64_t> seed, const ResetOptions& options) {
+  State& s = *state_;
+  const int num_rounds = scenario_.num_rounds();
+  int round = 0;
+  bool wrapped = false;
+  if (options.round.has_value()) {
+    if (*options.round < 0 || *options.round >= num_rounds) {
+      return absl::InvalidArgumentError(absl::StrCat("reset options.round: ", *options.round, " is not a round of '",
+                                                     scenario_.name, "' (0..", num_rounds - 1, ")"));
+    }
+    round = *options.round;
+  } else if (options.restart || s.round < 0) {
+    round = 0;
+  } else {
+    round = s.round + 1;
+    if (round >= num_rounds) {
+      round = 0;
+      wrapped = true;
+    }
+  }
+  if (seed.has_value()) {
+    s.seed = *seed;
+    s.rng.Seed(*seed);
+  }
+
+  const RoundSpec& spec = scenario_.rounds[round];
+  const int n = scenario_.num_agents();
+  const int robot = spec_.robot;
+  s.round = round;
+  s.step = 0;
+  s.over = false;
+  s.round_collisions = 0;
+  s.any_scripted = false;
+  s.any_force = false;
+  for (int i = 0; i < n; ++i) {
+    s.models[i].reset();
+    s.force_models[i] = nullptr;
+  }
+  s.reset_info = ResetInfo{};
+  s.reset_info.behaviors.assign(n, "");
+  for (const HumanBehaviorSpec& h : spec.humans) {
+    s.models[h.agent] = MakeHumanModel(scenario_.agents[h.agent], h, scenario_.dt);
+    s.reset_info.behaviors[h.agent] = std::string(s.models[h.agent]->Name());
+  }
+  for (int i = 0; i < n; ++i) {
+    const AgentSpec& a = scenario_.agents[i];
+    s.agents[i].position = a.start;
+    if (i == robot) {
+      s.agents[i].velocity = a.initial_velocity;
+      s.modes[i] = PhysicsWorld::BodyMode::kDynamic;
+      continue;
+    }
+    HumanModel& m = *s.models[i];
+    s.agents[i].velocity = m.InitialVelocity();
+    if (m.kinematic()) {
+      s.modes[i] = PhysicsWorld::BodyMode::kKinematic;
+      s.any_scripted = true;
+    } else {
+      s.modes[i] = PhysicsWorld::BodyMode::kDynamic;
+      s.force_models[i] = static_cast<SocialForceHuman*>(&m);
+      s.any_force = true;
+    }
+  }
+  for (int i = 0; i < n; ++i) s.previous[i] = s.agents[i].position;
+  s.world.Build(s.previous, s.modes);
+  for (int i = 0; i < n; ++i) {
+    if (s.modes[i] == PhysicsWorld::BodyMode::kDynamic && i != robot) s.world.SetVelocity(i, s.agents[i].velocity);
+  }
+  std::fill(s.colliding.begin(), s.colliding.end(), 0);
+  for (int i = 0; i < n; ++i) {
+    for (int j = i + 1; j < n; ++j) {
+      s.colliding[i * n + j] = (s.agents[i].position - s.agents[j].position).norm() < scenario_.collision_distance;
+    }
+  }
+
+  FillObservation(scenario_, round, 0, s.agents, &s.obs);
+  s.reset_info.round = round;
+  s.reset_info.num_rounds = num_rounds;
+  s.reset_info.wrapped = wrapped;
+  s.reset_info.seed = s.seed;
+  s.reset_info.max_steps = spec.max_steps;
+  s.reset_info.label = spec.label;
+  return ResetResult{&s.obs, &s.reset_info};
+}
+
+absl::StatusOr<StepResult> Env::Step(const Vec2& velocity) {
+  const double a[2] = {velocity.x(), velocity.y()};
+  return Step(absl::MakeConstSpan(a, 2));
+}
+
+absl::StatusOr<StepResult> Env::Step(absl::Span<const double> action) {
+  // Validate before touching anything: a refused action leaves the world as it was.
+  if (action.size() != kActionSize) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("action: expected ", kActionSize, " values (vx, vy) in m/s, got ", action.size()));
+  }
+  for (int i = 0; i < kActionSize; ++i) {
+    if (!std::isfinite(action[i])) {
+      return absl::InvalidArgumentError(absl::StrFormat("action[%d] (%s) is %s; actions must be finite", i,
+                                                        i == 0 ? "vx" : "vy", std::isnan(action[i]) ? "NaN" : (action[i] > 0 ? "+Inf" : "-Inf")));
+    }
+  }
+  State& s = *state_;
+  if (s.round < 0) return absl::FailedPreconditionError("Step before the first Reset");
+  if (s.over) return absl::FailedPreconditionError("the episode is over (terminated or truncated); call Reset");
+
+  const ScenarioSpec& sc = scenario_;
+  const int n = sc.num_agents();
+  const int robot = spec_.robot;
+  const double dt = sc.dt;
+  const int substeps = sc.physics_substeps;
+  const double h = dt / substeps;
+  StepInfo& info = s.info;
+  info.collisions.clear();
+  info.robot_human_collisions = 0;
+  info.robot_wall_contact = false;
+  info.safety_stop = false;
+
+  // Command: clip to the speed cap, then the optional safety layer.
+  Vec2 command(action[0], action[1]);
+  const double vmax = sc.robot_max_speed();
+  const double speed = command.norm();
+  info.action_clipped = speed > vmax * (1.0 + 1e-12);
+  if (info.action_clipped) command *= vmax / speed;
+  const RobotSafetySpec& safety = sc.robot_safety;
+  if (safety.human_stop_distance > 0.0 || !safety.keep_out.empty()) {
+    const Vec2 next = s.agents[robot].position + command * dt;
+    bool hold = false;
+    for (int i = 0; i < n && !hold; ++i) {
+      if (i != robot && (next - s.agents[i].position).norm() < safety.human_stop_distance) hold = true;
+    }
+    for (const Box& box : safety.keep_out) hold = hold || box.Contains(next);
+    if (hold) {
+      command = Vec2::Zero();
+      info.safety_stop = true;
+    }
+  }
+  info.command = command;
+
+  // Kinematic humans decide where they will be at k+1, from the state at k.
+  BehaviorContext ctx;
+  ctx.agents = s.agents;
+  ctx.radii = s.radii;
+  ctx.robot = robot;
+  ctx.step = s.step;
+  ctx.dt = dt;
+  ctx.rng = &s.rng;
+  for (int i = 0; i < n; ++i) {
+    s.previous[i] = s.agents[i].position;
+    if (i == robot || !s.models[i]->kinematic()) continue;
+    ctx.self = i;
+    s.targets[i] = s.models[i]->PlanStep(ctx);
+  }
+  // Social-force noise: one velocity kick per control step.
+  std::array<Vec2, kMaxAgents> kicks;  // (Eigen does not zero-initialise)
+  kicks.fill(Vec2::Zero());
+  if (s.any_force) {
+    for (int i = 0; i < n && i < kMaxAgents; ++i) {
+      const SocialForceHuman* m = s.force_models[i];
+      if (m != nullptr && m->noise_std() > 0.0) {
+        const double nx = s.rng.Normal();
+        const double ny = s.rng.Normal();
+        kicks[i] = (m->noise_std() / dt) * Vec2(nx, ny);
+      }
+    }
+  }
+
+  const double t0 = s.step * dt;
+  for (int sub = 0; sub < substeps; ++sub) {
+    s.world.SetVelocity(robot, command);
+    const double remaining = (substeps - sub) * h;
+    for (int i = 0; i < n; ++i) {
+      if (s.modes[i] == PhysicsWorld::BodyMode::kKinematic) {
+        s.world.SetVelocity(i, (s.targets[i] - s.world.Position(i)) / remaining);
+      }
+    }
+    if (s.any_force) {
+      for (int j = 0; j < n; ++j) {
+        SocialForceAgent& a = s.sf_agents[j];
+        a.position = s.world.Position(j);
+        a.velocity = s.modes[j] == PhysicsWorld::BodyMode::kKinematic ? (s.targets[j] - s.previous[j]) / dt
+                     : j == robot                                     ? command
+                                                                      : s.world.Velocity(j);
+        a.goal = sc.agents[j].goal;
+        a.preferred_speed = s.force_models[j] != nullptr ? s.force_models[j]->preferred_speed() : 0.0;
+        a.acceleration = Vec2::Zero();
+        a.reactive = false;
+      }
+      for (int i = 0; i < n; ++i) {
+        const SocialForceHuman* m = s.force_models[i];
+        if (m == nullptr) continue;
+        s.sf_agents[i].reactive = true;
+        const Vec2 acc = m->Acceleration(s.sf_agents, i, s.obstacles, absl::MakeSpan(s.sf_scratch));
+        s.sf_agents[i].reactive = false;
+        Vec2 v = s.sf_agents[i].velocity + acc * h + (sub == 0 ? kicks[i] : Vec2::Zero());
+        const double cap = m->max_speed();
+        if (v.norm() > cap) v *= cap / v.norm();
+        s.world.SetVelocity(i, v);
+      }
+    }
+    s.world.Step(h);
+
+    const double t = t0 + (sub + 1) * h;
+    for (int i = 0; i < n; ++i) {
+      for (int j = i + 1; j < n; ++j) {
+        const double d = (s.world.Position(i) - s.world.Position(j)).norm();
+        const bool contact = s.world.Touching(i, j);
+        const bool now = contact || d < sc.collision_distance;
+        std::uint8_t& was = s.colliding[i * n + j];
+        if (now && !was) {
+          info.collisions.push_back(CollisionEvent{s.step + 1, t, i, j, d, contact});
+          if (i == robot || j == robot) ++info.robot_human_collisions;
+        }
+        was = now;
+      }
+    }
+    info.robot_wall_contact = info.robot_wall_contact || s.world.TouchingWall(robot);
+  }
+
+  // Knot k+1. Scripted humans sit exactly on their (double precision) scripted point.
+  for (int i = 0; i < n; ++i) {
+    if (s.modes[i] == PhysicsWorld::BodyMode::kKinematic) {
+      s.world.SetPosition(i, s.targets[i]);
+      s.world.SetVelocity(i, Vec2::Zero());
+      s.agents[i].position = s.targets[i];
+    } else {
+      s.agents[i].position = s.world.Position(i);
+    }
+    s.agents[i].velocity = (s.agents[i].position - s.previous[i]) / dt;
+  }
+  ++s.step;
+  s.round_collisions += info.robot_human_collisions;
+  FillObservation(sc, s.round, s.step, s.agents, &s.obs);
+
+  const Vec2& goal = sc.agents[robot].goal;
+  const double d_before = (s.previous[robot] - goal).norm();
+  const double d_after = (s.agents[robot].position - goal).norm();
+  info.round = s.round;
+  info.step = s.step;
+  info.goal_distance = d_after;
+  info.reached_goal = d_after <= sc.goal_tolerance;
+  info.round_collisions = s.round_collisions;
+  bool scripts_done = s.any_scripted;
+  for (int i = 0; i < n; ++i) {
+    HumanStatus& hs = info.humans[i];
+    if (i == robot) {
+      hs = HumanStatus{};
+      continue;
+    }
+    const HumanModel& m = *s.models[i];
+    hs.model = m.Name();
+    hs.waiting = m.waiting();
+    hs.finished = m.finished();
+    hs.script_index = m.script_index();
+    if (m.kinematic() && !m.finished()) scripts_done = false;
+  }
+  info.scripts_done = scripts_done;
+  const int max_steps = sc.rounds[s.round].max_steps;
+  info.step_limit = max_steps > 0 && s.step >= max_steps;
+
+  StepResult result;
+  result.observation = &s.obs;
+  result.info = &info;
+  result.terminated = info.reached_goal || (sc.collision_terminates && info.robot_human_collisions > 0);
+  result.truncated = !result.terminated && (info.step_limit || (sc.end_when_scripts_done && scripts_done));
+  const RewardSpec& w = sc.reward;
+  result.reward = w.progress * (d_before - d_after) - w.time - w.collision * info.robot_human_collisions +
+                  (info.reached_goal ? w.goal : 0.0);
+  s.over = result.terminated || result.truncated;
+  return result;
+}
+
+}  // namespace atom::env

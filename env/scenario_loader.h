@@ -1,0 +1,42 @@
+// Loading scenarios: protobuf text format (proto/atom/v1/scenario.proto) → validated
+// ScenarioSpec. The proto is converted to plain structs here; nothing after the loader sees it.
+//
+// Built-in scenarios (exchange, corridor, doorway) are the files env/scenarios/*.textproto,
+// embedded into the library at build time, so binaries work from any directory.
+//
+// Errors are InvalidArgument (NotFound for a missing file / unknown name) with a message
+//   "<source>:<line>:<column>: <reason>"                 syntax errors, unknown fields
+//   "<source>:<line>:<column>: <field path>: <reason>"   semantic errors, located at the field
+//                                                        (or its closest enclosing field that
+//                                                        appears in the text)
+// with 1-based line and column; <source> is the file path or "builtin:<name>".
+#pragma once
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "env/scenario.h"
+
+namespace atom::v1 {
+class Scenario;
+}
+
+namespace atom::env {
+
+// "exchange", "corridor", "doorway".
+std::vector<std::string> BuiltinScenarioNames();
+// The embedded text of a built-in scenario, or NotFound.
+absl::StatusOr<std::string_view> BuiltinScenarioText(std::string_view name);
+
+// A built-in name, or else a path to a .textproto file.
+absl::StatusOr<ScenarioSpec> LoadScenario(std::string_view name_or_path);
+absl::StatusOr<ScenarioSpec> LoadScenarioFile(const std::string& path);
+// Parses text (source names it in messages).
+absl::StatusOr<ScenarioSpec> ParseScenarioText(std::string_view text, std::string_view source);
+// Converts and validates a message (e.g. an inline scenario received over RPC); errors name
+// the field path, no line numbers.
+absl::StatusOr<ScenarioSpec> ScenarioFromProto(const atom::v1::Scenario& proto, std::string_view source = "scenario");
+
+}  // namespace atom::env
