@@ -16,6 +16,7 @@ add_library(atom
   social_force.cc
   cv_predictor.cc
   sf_predictor.cc
+  planner.cc
 )
 target_include_directories(atom PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(atom

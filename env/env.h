@@ -168,26 +168,37 @@ struct StepResult {
   const StepInfo* info = nullptr;
 };
 
-class Env {
+// What a gym-style driver needs from an environment: the in-process Env below and the gRPC
+// client's RemoteEnv (clients/cpp) both implement it, so one closed loop drives either.
+class EnvInterface {
+ public:
+  virtual ~EnvInterface() = default;
+  virtual const EnvSpec& Spec() const = 0;
+  // What predictors need (kinds, goals, radii, obstacles, dt).
+  virtual SceneSpec MakeScene(int horizon) const = 0;
+  virtual absl::StatusOr<ResetResult> Reset(std::optional<std::uint64_t> seed, const ResetOptions& options) = 0;
+  virtual absl::StatusOr<StepResult> Step(const Vec2& velocity) = 0;
+};
+
+class Env final : public EnvInterface {
  public:
   // Validates the spec (ValidateScenario) and builds the environment; call Reset() next.
   static absl::StatusOr<Env> Create(ScenarioSpec spec);
 
   Env(Env&&) noexcept;
   Env& operator=(Env&&) noexcept;
-  ~Env();
+  ~Env() override;
 
-  const EnvSpec& Spec() const { return spec_; }
+  const EnvSpec& Spec() const override { return spec_; }
   const ScenarioSpec& Scenario() const { return scenario_; }
-  // What predictors need (kinds, goals, radii, obstacles, dt).
-  SceneSpec MakeScene(int horizon = 10) const { return MakeSceneSpec(scenario_, horizon); }
+  SceneSpec MakeScene(int horizon = 10) const override { return MakeSceneSpec(scenario_, horizon); }
 
   absl::StatusOr<ResetResult> Reset(std::optional<std::uint64_t> seed = std::nullopt,
-                                    const ResetOptions& options = {});
+                                    const ResetOptions& options = {}) override;
   // action = (vx, vy). InvalidArgument for a wrong size or a non-finite value (the world is
   // left unchanged); FailedPrecondition before the first Reset or after the episode ended.
   absl::StatusOr<StepResult> Step(absl::Span<const double> action);
-  absl::StatusOr<StepResult> Step(const Vec2& velocity);
+  absl::StatusOr<StepResult> Step(const Vec2& velocity) override;
 
   const Observation& observation() const;
   int round() const;   // the current (last reset) round, 0-based; -1 before the first Reset

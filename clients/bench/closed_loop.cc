@@ -35,7 +35,7 @@ JointObservation ToJoint(const env::Observation& obs) {
 
 }  // namespace
 
-absl::StatusOr<RoundResult> RunRound(env::Env& env, int round, std::uint64_t seed, Predictor* predictor,
+absl::StatusOr<RoundResult> RunRound(env::EnvInterface& env, int round, std::uint64_t seed, Predictor* predictor,
                                      RobotPolicy& policy, const LoopOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   absl::StatusOr<env::ResetResult> reset = env.Reset(seed, {.round = round});

@@ -67,7 +67,7 @@ struct LoopOptions {
 };
 
 // Runs round `round` (0-based) with Reset(seed). predictor may be null.
-absl::StatusOr<RoundResult> RunRound(env::Env& env, int round, std::uint64_t seed, Predictor* predictor,
+absl::StatusOr<RoundResult> RunRound(env::EnvInterface& env, int round, std::uint64_t seed, Predictor* predictor,
                                      RobotPolicy& policy, const LoopOptions& options = {});
 
 // The seed of round r of a run with seed s (splitmix64 of the pair), so that every round has

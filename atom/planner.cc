@@ -1,0 +1,504 @@
+#include "atom/planner.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <string>
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+#include "atom/geometry.h"
+
+namespace atom {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr int kMaxHeadings = 3600;
+constexpr int kMaxRolloutSteps = 200;
+constexpr int kMaxSpeeds = 32;
+
+bool Finite(const Vec2& v) { return std::isfinite(v.x()) && std::isfinite(v.y()); }
+
+// Field names are C strings so that a passing check allocates nothing.
+absl::Status CheckFiniteVec(const Vec2& v, const char* field) {
+  if (!Finite(v)) return absl::InvalidArgumentError(absl::StrCat(field, " is not finite"));
+  return absl::OkStatus();
+}
+
+absl::Status CheckNonNegative(double x, const char* field) {
+  if (!(std::isfinite(x) && x >= 0.0)) {
+    return absl::InvalidArgumentError(absl::StrCat(field, " must be finite and >= 0, got ", x));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status CheckPositive(double x, const char* field) {
+  if (!(std::isfinite(x) && x > 0.0)) {
+    return absl::InvalidArgumentError(absl::StrCat(field, " must be finite and > 0, got ", x));
+  }
+  return absl::OkStatus();
+}
+
+// min over τ ∈ [0, 1] of ‖a + τ·b‖; exactly ‖a‖ when the minimum is at τ = 0.
+double ClosestApproach(const Vec2& a, const Vec2& b) {
+  const double bb = b.squaredNorm();
+  if (bb <= 0.0) return a.norm();
+  const double tau = std::clamp(-a.dot(b) / bb, 0.0, 1.0);
+  return (a + tau * b).norm();
+}
+
+PlanCost InfiniteCost() { return PlanCost{kInf, kInf, kInf}; }
+
+// Euclidean distance between the boxes [lo0, hi0] and [lo1, hi1] (0 if they overlap): a
+// lower bound on the distance between anything inside them.
+double BoxDistance(const Vec2& lo0, const Vec2& hi0, const Vec2& lo1, const Vec2& hi1) {
+  const double dx = std::max({0.0, lo0.x() - hi1.x(), lo1.x() - hi0.x()});
+  const double dy = std::max({0.0, lo0.y() - hi1.y(), lo1.y() - hi0.y()});
+  return std::sqrt(dx * dx + dy * dy);
+}
+
+// SweptClearance (geometry.h) restricted to one polygon.
+double PolygonSweptClearance(const Polygon& polygon, const Vec2& p0, const Vec2& p1) {
+  if (ContainsPoint(polygon, p0) || ContainsPoint(polygon, p1)) {
+    return std::min(SignedDistanceToPolygon(polygon, p0).distance, SignedDistanceToPolygon(polygon, p1).distance);
+  }
+  const auto& v = polygon.vertices;
+  double clearance = kInf;
+  for (size_t i = 0; i < v.size(); ++i) {
+    clearance = std::min(clearance, SegmentSegmentDistance(p0, p1, v[i], v[(i + 1) % v.size()]));
+  }
+  return clearance;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// Problem
+
+absl::Status ValidatePlanningProblem(const PlanningProblem& problem) {
+  if (absl::Status s = CheckFiniteVec(problem.robot.position, "problem.robot.position"); !s.ok()) return s;
+  if (absl::Status s = CheckFiniteVec(problem.robot.velocity, "problem.robot.velocity"); !s.ok()) return s;
+  if (absl::Status s = CheckFiniteVec(problem.goal, "problem.goal"); !s.ok()) return s;
+  if (absl::Status s = CheckNonNegative(problem.robot_radius, "problem.robot_radius"); !s.ok()) return s;
+  if (absl::Status s = CheckNonNegative(problem.max_speed, "problem.max_speed"); !s.ok()) return s;
+  if (absl::Status s = CheckPositive(problem.dt, "problem.dt"); !s.ok()) return s;
+  for (size_t p = 0; p < problem.obstacles.polygons.size(); ++p) {
+    const Polygon& polygon = problem.obstacles.polygons[p];
+    for (const Vec2& v : polygon.vertices) {
+      if (!Finite(v)) {
+        return absl::InvalidArgumentError(absl::StrCat("problem.obstacles.polygons[", p, "] has a non-finite vertex"));
+      }
+    }
+    if (!IsConvexCcw(polygon)) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("problem.obstacles.polygons[", p, "] must be convex and counter-clockwise with >= 3 vertices"));
+    }
+  }
+  for (size_t s = 0; s < problem.obstacles.segments.size(); ++s) {
+    const Segment& segment = problem.obstacles.segments[s];
+    if (!Finite(segment.a) || !Finite(segment.b)) {
+      return absl::InvalidArgumentError(absl::StrCat("problem.obstacles.segments[", s, "] is not finite"));
+    }
+  }
+  for (size_t j = 0; j < problem.humans.size(); ++j) {
+    const PredictedHuman& human = problem.humans[j];
+    if (human.path.empty()) {
+      return absl::InvalidArgumentError(absl::StrCat("problem.humans[", j, "].path is empty (need knot 0 = now)"));
+    }
+    for (size_t k = 0; k < human.path.size(); ++k) {
+      if (!Finite(human.path[k])) {
+        return absl::InvalidArgumentError(absl::StrCat("problem.humans[", j, "].path[", k, "] is not finite"));
+      }
+    }
+    if (!(std::isfinite(human.radius) && human.radius >= 0.0)) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("problem.humans[", j, "].radius must be finite and >= 0, got ", human.radius));
+    }
+  }
+  return absl::OkStatus();
+}
+
+absl::Status FillPlanningProblem(const SceneSpec& scene, const Prediction& prediction, int robot_index,
+                                 const AgentState& robot, double max_speed, PlanningProblem* problem) {
+  if (problem == nullptr) return absl::InvalidArgumentError("problem is null");
+  if (absl::Status s = ValidateScene(scene); !s.ok()) return s;
+  const int n = scene.num_agents();
+  if (robot_index < 0 || robot_index >= n) {
+    return absl::InvalidArgumentError(absl::StrCat("robot_index: ", robot_index, ", the scene has ", n, " agents"));
+  }
+  if (static_cast<int>(prediction.trajectories.size()) != n) {
+    return absl::InvalidArgumentError(absl::StrCat("prediction.trajectories: ", prediction.trajectories.size(),
+                                                   " paths, the scene has ", n, " agents"));
+  }
+  if (absl::Status s = CheckNonNegative(max_speed, "max_speed"); !s.ok()) return s;
+  problem->robot = robot;
+  problem->goal = scene.goals[robot_index];
+  problem->robot_radius = scene.radii[robot_index];
+  problem->max_speed = max_speed;
+  problem->obstacles = scene.obstacles;  // element-wise assignment: reuses capacity
+  problem->dt = scene.dt;
+  problem->humans.resize(n - 1);
+  int h = 0;
+  for (int j = 0; j < n; ++j) {
+    if (j == robot_index) continue;
+    const Path2& path = prediction.trajectories[j];
+    if (path.empty()) return absl::InvalidArgumentError(absl::StrCat("prediction.trajectories[", j, "] is empty"));
+    PredictedHuman& human = problem->humans[h++];
+    human.path.assign(path.begin(), path.end());
+    human.radius = scene.radii[j];
+    human.agent = j;
+  }
+  return ValidatePlanningProblem(*problem);
+}
+
+absl::StatusOr<PlanningProblem> MakePlanningProblem(const SceneSpec& scene, const Prediction& prediction,
+                                                    int robot_index, const AgentState& robot, double max_speed) {
+  PlanningProblem problem;
+  if (absl::Status s = FillPlanningProblem(scene, prediction, robot_index, robot, max_speed, &problem); !s.ok()) {
+    return s;
+  }
+  return problem;
+}
+
+std::string_view PlanStatusName(PlanStatus status) {
+  switch (status) {
+    case PlanStatus::kOk:
+      return "ok";
+    case PlanStatus::kInfeasible:
+      return "infeasible";
+  }
+  return "unknown";
+}
+
+absl::Status Planner::PlanStepInto(const PlanningProblem& problem, Plan* plan) {
+  absl::StatusOr<Plan> result = PlanStep(problem);
+  if (!result.ok()) return result.status();
+  *plan = *std::move(result);
+  return absl::OkStatus();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Parameters
+
+absl::Status ValidateSamplingMpcParams(const SamplingMpcParams& p) {
+  if (p.num_headings < 1 || p.num_headings > kMaxHeadings) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("params.num_headings: ", p.num_headings, ", need 1..", kMaxHeadings));
+  }
+  if (p.heading_frame != HeadingFrame::kGoal && p.heading_frame != HeadingFrame::kWorld) {
+    return absl::InvalidArgumentError("params.heading_frame is not a HeadingFrame");
+  }
+  if (p.speed_fractions.empty() || static_cast<int>(p.speed_fractions.size()) > kMaxSpeeds) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("params.speed_fractions: ", p.speed_fractions.size(), " entries, need 1..", kMaxSpeeds));
+  }
+  for (size_t s = 0; s < p.speed_fractions.size(); ++s) {
+    const double f = p.speed_fractions[s];
+    if (!(f > 0.0 && f <= 1.0)) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("params.speed_fractions[", s, "] = ", f, ", need (0, 1] (stop is always a candidate)"));
+    }
+  }
+  if (p.rollout_steps < 1 || p.rollout_steps > kMaxRolloutSteps) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("params.rollout_steps: ", p.rollout_steps, ", need 1..", kMaxRolloutSteps));
+  }
+  const std::pair<double, const char*> non_negative[] = {
+      {p.goal_weight, "params.goal_weight"},           {p.social_weight, "params.social_weight"},
+      {p.wall_weight, "params.wall_weight"},           {p.static_speed, "params.static_speed"},
+      {p.wall_hard_margin, "params.wall_hard_margin"}, {p.collision_distance, "params.collision_distance"},
+  };
+  for (const auto& [value, field] : non_negative) {
+    if (absl::Status s = CheckNonNegative(value, field); !s.ok()) return s;
+  }
+  const std::pair<double, const char*> positive[] = {
+      {p.sigma_front, "params.sigma_front"}, {p.sigma_rear, "params.sigma_rear"},
+      {p.sigma_side, "params.sigma_side"},   {p.sigma_static, "params.sigma_static"},
+      {p.wall_margin, "params.wall_margin"},
+  };
+  for (const auto& [value, field] : positive) {
+    if (absl::Status s = CheckPositive(value, field); !s.ok()) return s;
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<SamplingMpcParams> PaperMpcParams(std::string_view scenario) {
+  SamplingMpcParams params;
+  if (scenario == "exchange" || scenario == "corridor") return params;
+  if (scenario == "doorway") {
+    params.num_headings = 99;
+    params.wall_weight = 4.0;
+    params.wall_hard_margin = 0.1;
+    params.check_current_positions = true;
+    return params;
+  }
+  return absl::NotFoundError(absl::StrCat("no paper planner parameters for scenario '", std::string(scenario),
+                                          "' (exchange, corridor, doorway)"));
+}
+
+// ---------------------------------------------------------------------------------------------
+// SamplingMpcPlanner
+
+absl::StatusOr<std::unique_ptr<SamplingMpcPlanner>> SamplingMpcPlanner::Create(const SamplingMpcParams& params) {
+  if (absl::Status s = ValidateSamplingMpcParams(params); !s.ok()) return s;
+  return std::unique_ptr<SamplingMpcPlanner>(new SamplingMpcPlanner(params));
+}
+
+SamplingMpcPlanner::SamplingMpcPlanner(const SamplingMpcParams& params) : params_(params) {
+  const int num_headings = params_.num_headings;
+  cos_offsets_.resize(num_headings);
+  sin_offsets_.resize(num_headings);
+  for (int h = 0; h < num_headings; ++h) {
+    const double a = 2.0 * std::numbers::pi * h / num_headings;
+    cos_offsets_[h] = h == 0 ? 1.0 : std::cos(a);
+    sin_offsets_[h] = h == 0 ? 0.0 : std::sin(a);
+  }
+  const int num_speeds = static_cast<int>(params_.speed_fractions.size());
+  candidates_.resize(1 + num_speeds * num_headings);
+  for (int s = 0; s < num_speeds; ++s) {
+    for (int h = 0; h < num_headings; ++h) {
+      CandidateResult& c = candidates_[1 + s * num_headings + h];
+      c.heading_index = h;
+      c.speed_index = s;
+    }
+  }
+  rollout_.resize(params_.rollout_steps + 1);
+}
+
+absl::StatusOr<Plan> SamplingMpcPlanner::PlanStep(const PlanningProblem& problem) {
+  Plan plan;
+  if (absl::Status s = PlanStepInto(problem, &plan); !s.ok()) return s;
+  return plan;
+}
+
+void SamplingMpcPlanner::Rollout(const PlanningProblem& problem, const Vec2& dir, double speed) {
+  const Vec2& r0 = problem.robot.position;
+  const double step = speed * problem.dt;
+  rollout_[0] = r0;
+  for (int k = 1; k <= params_.rollout_steps; ++k) {
+    rollout_[k] = r0 + std::min(k * step, goal_distance_) * dir;
+  }
+}
+
+bool SamplingMpcPlanner::WallHit(const ObstacleMap& map, const Vec2& a, const Vec2& b) const {
+  // Obstacles whose box is at least wall_limit_ away cannot be closer than it.
+  const Vec2 lo = a.cwiseMin(b), hi = a.cwiseMax(b);
+  const size_t num_polygons = map.polygons.size();
+  for (size_t i = 0; i < obstacle_lo_.size(); ++i) {
+    const double bound = BoxDistance(lo, hi, obstacle_lo_[i], obstacle_hi_[i]);
+    if (bound > 0.0 && bound >= wall_limit_) continue;
+    const double clearance = i < num_polygons ? PolygonSweptClearance(map.polygons[i], a, b)
+                                              : SegmentSegmentDistance(a, b, map.segments[i - num_polygons].a,
+                                                                       map.segments[i - num_polygons].b);
+    if (clearance < wall_limit_) return true;
+  }
+  return false;
+}
+
+double SamplingMpcPlanner::WallDistance(const ObstacleMap& map, const Vec2& p, double cutoff) const {
+  double best = kInf;
+  const size_t num_polygons = map.polygons.size();
+  for (size_t i = 0; i < obstacle_lo_.size(); ++i) {
+    const double bound = BoxDistance(p, p, obstacle_lo_[i], obstacle_hi_[i]);
+    if (bound > 0.0 && bound >= std::min(best, cutoff)) continue;
+    const double d = i < num_polygons ? SignedDistanceToPolygon(map.polygons[i], p).distance
+                                      : DistanceToSegment(map.segments[i - num_polygons], p).distance;
+    best = std::min(best, d);
+  }
+  return best;
+}
+
+Rejection SamplingMpcPlanner::Check(const PlanningProblem& problem, int* step, int* human) const {
+  const int num_knots = params_.rollout_steps + 1;
+  const int num_humans = static_cast<int>(problem.humans.size());
+  const bool walls = !problem.obstacles.empty();
+  for (int k = 1; k < num_knots; ++k) {
+    const Vec2& a = rollout_[k - 1];
+    const Vec2& b = rollout_[k];
+    *step = k;
+    if (walls && WallHit(problem.obstacles, a, b)) return Rejection::kWall;
+    for (int j = 0; j < num_humans; ++j) {
+      *human = j;
+      const Vec2& h0 = human_pos_[j * num_knots + k - 1];
+      const Vec2& h1 = human_pos_[j * num_knots + k];
+      if (ClosestApproach(a - h0, (b - a) - (h1 - h0)) < human_limit_[j]) return Rejection::kHuman;
+      if (k == 1 && params_.check_current_positions && (b - h0).norm() < human_limit_[j]) return Rejection::kHuman;
+    }
+    *human = -1;
+  }
+  *step = 0;
+  return Rejection::kNone;
+}
+
+PlanCost SamplingMpcPlanner::Cost(const PlanningProblem& problem) const {
+  const int num_knots = params_.rollout_steps + 1;
+  const int num_humans = static_cast<int>(problem.humans.size());
+  PlanCost cost;
+
+  // Goal: the authors' normalised extra distance, summed over the rollout, squared.
+  const double d0 = goal_distance_;
+  const double full_step = problem.max_speed * problem.dt;
+  double goal_sum = 0.0;
+  for (int k = 1; k < num_knots; ++k) {
+    const double s = std::min(k * full_step, d0);
+    if (s <= 0.0) continue;
+    const double extra = (problem.goal - rollout_[k]).norm() - (d0 - s);
+    goal_sum += std::max(0.0, extra) / (2.0 * s);
+  }
+  cost.goal = params_.goal_weight * goal_sum * goal_sum;
+
+  // Social: asymmetric Gaussian per human and knot, summed over knots, squared, summed over humans.
+  const double inv_front = 0.5 / (params_.sigma_front * params_.sigma_front);
+  const double inv_rear = 0.5 / (params_.sigma_rear * params_.sigma_rear);
+  const double inv_side = 0.5 / (params_.sigma_side * params_.sigma_side);
+  const double inv_static = 0.5 / (params_.sigma_static * params_.sigma_static);
+  double social = 0.0;
+  for (int j = 0; j < num_humans; ++j) {
+    double sum = 0.0;
+    for (int k = 1; k < num_knots; ++k) {
+      const Vec2 d = rollout_[k] - human_pos_[j * num_knots + k];
+      const Vec2& u = human_dir_[j * num_knots + k];
+      if (u.x() == 0.0 && u.y() == 0.0) {
+        sum += std::exp(-d.squaredNorm() * inv_static);
+      } else {
+        const double along = d.dot(u);
+        const double lateral = u.x() * d.y() - u.y() * d.x();
+        sum += std::exp(-along * along * (along > 0.0 ? inv_front : inv_rear) - lateral * lateral * inv_side);
+      }
+    }
+    social += sum * sum;
+  }
+  cost.social = params_.social_weight * social;
+
+  // Walls: squared hinge on the clearance of each knot below wall_margin.
+  double wall = 0.0;
+  if (!problem.obstacles.empty()) {
+    const double m = params_.wall_margin;
+    const double cutoff = problem.robot_radius + m;  // farther obstacles cost nothing
+    for (int k = 1; k < num_knots; ++k) {
+      const double clearance = WallDistance(problem.obstacles, rollout_[k], cutoff) - problem.robot_radius;
+      const double x = std::max(0.0, m - clearance) / m;
+      wall += x * x;
+    }
+  }
+  cost.wall = params_.wall_weight * wall;
+  return cost;
+}
+
+absl::Status SamplingMpcPlanner::PlanStepInto(const PlanningProblem& problem, Plan* plan) {
+  if (plan == nullptr) return absl::InvalidArgumentError("plan is null");
+  if (absl::Status s = ValidatePlanningProblem(problem); !s.ok()) return s;
+
+  const int num_knots = params_.rollout_steps + 1;
+  const int num_humans = static_cast<int>(problem.humans.size());
+  const Vec2& r0 = problem.robot.position;
+  const Vec2 to_goal = problem.goal - r0;
+  goal_distance_ = to_goal.norm();
+
+  // Humans at the rollout's knots (holding the last point), their headings and limits.
+  human_pos_.resize(static_cast<size_t>(num_humans) * num_knots);
+  human_dir_.resize(human_pos_.size());
+  human_limit_.resize(num_humans);
+  for (int j = 0; j < num_humans; ++j) {
+    const PredictedHuman& human = problem.humans[j];
+    const int last = static_cast<int>(human.path.size()) - 1;
+    for (int k = 0; k < num_knots; ++k) {
+      const Vec2& h = human.path[std::min(k, last)];
+      human_pos_[j * num_knots + k] = h;
+      Vec2 dir = Vec2::Zero();
+      if (k > 0) {
+        const Vec2 u = (h - human_pos_[j * num_knots + k - 1]) / problem.dt;
+        const double speed = u.norm();
+        if (speed >= params_.static_speed && speed > 0.0) dir = u / speed;
+      }
+      human_dir_[j * num_knots + k] = dir;
+    }
+    const double rho = std::max(params_.collision_distance, problem.robot_radius + human.radius);
+    human_limit_[j] = std::min(rho, (r0 - human.path[0]).norm());
+  }
+  const size_t num_polygons = problem.obstacles.polygons.size();
+  obstacle_lo_.resize(num_polygons + problem.obstacles.segments.size());
+  obstacle_hi_.resize(obstacle_lo_.size());
+  for (size_t i = 0; i < num_polygons; ++i) {
+    const std::vector<Vec2>& v = problem.obstacles.polygons[i].vertices;
+    obstacle_lo_[i] = obstacle_hi_[i] = v[0];
+    for (const Vec2& q : v) {
+      obstacle_lo_[i] = obstacle_lo_[i].cwiseMin(q);
+      obstacle_hi_[i] = obstacle_hi_[i].cwiseMax(q);
+    }
+  }
+  for (size_t i = 0; i < problem.obstacles.segments.size(); ++i) {
+    const Segment& segment = problem.obstacles.segments[i];
+    obstacle_lo_[num_polygons + i] = segment.a.cwiseMin(segment.b);
+    obstacle_hi_[num_polygons + i] = segment.a.cwiseMax(segment.b);
+  }
+  wall_limit_ = problem.obstacles.empty() ? -kInf
+                                          : std::min(problem.robot_radius + params_.wall_hard_margin,
+                                                     SweptClearance(problem.obstacles, r0, r0));
+
+  const Vec2 e0 = params_.heading_frame == HeadingFrame::kGoal && goal_distance_ > 0.0 ? Vec2(to_goal / goal_distance_)
+                                                                                       : Vec2(1.0, 0.0);
+
+  int best = -1;
+  double best_total = kInf;
+  Vec2 best_dir = Vec2::Zero();
+  plan->trajectory.resize(num_knots);
+  const int num_candidates = this->num_candidates();
+  int num_feasible = 0;
+  for (int c = 0; c < num_candidates; ++c) {
+    CandidateResult& result = candidates_[c];
+    Vec2 dir = Vec2::Zero();
+    double speed = 0.0;
+    if (c > 0) {
+      const double ch = cos_offsets_[result.heading_index];
+      const double sh = sin_offsets_[result.heading_index];
+      dir = Vec2(e0.x() * ch - e0.y() * sh, e0.x() * sh + e0.y() * ch);
+      speed = params_.speed_fractions[result.speed_index] * problem.max_speed;
+    }
+    Rollout(problem, dir, speed);
+    result.velocity = (std::min(speed * problem.dt, goal_distance_) / problem.dt) * dir;
+    result.rejected_at_step = 0;
+    result.rejected_by = -1;
+    result.rejection = Check(problem, &result.rejected_at_step, &result.rejected_by);
+    if (!result.feasible()) {
+      result.cost = InfiniteCost();
+      continue;
+    }
+    ++num_feasible;
+    result.cost = Cost(problem);
+    const double total = result.cost.total();
+    if (total < best_total) {
+      best = c;
+      best_total = total;
+      best_dir = dir;
+      std::copy(rollout_.begin(), rollout_.end(), plan->trajectory.begin());
+    }
+  }
+
+  plan->num_candidates = num_candidates;
+  plan->num_feasible = num_feasible;
+  if (best < 0) {
+    Rollout(problem, Vec2::Zero(), 0.0);
+    std::copy(rollout_.begin(), rollout_.end(), plan->trajectory.begin());
+    plan->velocity = Vec2::Zero();
+    plan->heading_index = -1;
+    plan->speed_index = -1;
+    plan->heading = 0.0;
+    plan->speed = 0.0;
+    plan->cost = Cost(problem);
+    plan->status = PlanStatus::kInfeasible;
+    return absl::OkStatus();
+  }
+  const CandidateResult& chosen = candidates_[best];
+  plan->velocity = chosen.velocity;
+  plan->heading_index = chosen.heading_index;
+  plan->speed_index = chosen.speed_index;
+  plan->heading = best > 0 ? std::atan2(best_dir.y(), best_dir.x()) : 0.0;
+  plan->speed = chosen.velocity.norm();
+  plan->cost = chosen.cost;
+  plan->status = PlanStatus::kOk;
+  return absl::OkStatus();
+}
+
+}  // namespace atom
