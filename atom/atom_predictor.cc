@@ -187,6 +187,7 @@ absl::StatusOr<Prediction> AtomPredictor::Observe(const JointObservation& obs) {
   prediction.solver.status = std::string(SolveStatusName(s.status));
   prediction.solver.iterations = s.iterations;
   prediction.solver.residual = s.residual;
+  prediction.solver.step_norm = s.step_norm;
   prediction.solver.unconverged_sigma_solves = unconverged;
   prediction.solver.message = belief_error.empty() ? s.message : "belief update skipped: " + belief_error;
 

@@ -15,7 +15,8 @@ using Clock = std::chrono::steady_clock;
 // Trust-region adaptation (see the banner of the header).
 constexpr double kReversal = -0.5;    // cosine between consecutive full steps that counts as overshoot
 constexpr double kProgress = 0.9;     // a step this much shorter than the best so far is progress
-constexpr int kStallIterations = 20;  // iterations without progress before the ceiling halves
+constexpr int kStallIterations = 10;  // iterations without progress before the ceiling halves (measured:
+                                      // 10 beats 20 in the closed loop, 14 vs 19 unconverged of 1500)
 
 double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
 
@@ -72,6 +73,8 @@ IlqGameSolver::IlqGameSolver(GameSpec spec, IlqSolverParams params)
   grad_r_.assign(N_, std::vector<Eigen::VectorXd>(T_, Eigen::VectorXd::Zero(M_)));
   dx_ = Eigen::VectorXd::Zero(n_);
   step_states_ = Eigen::MatrixXd::Zero(n_, T_);
+  best_states_ = solution_.states;
+  best_controls_ = solution_.controls;
   previous_step_states_ = Eigen::MatrixXd::Zero(n_, T_);
   lambda_ = Eigen::VectorXd::Zero(n_);
   tmp_n_ = Eigen::VectorXd::Zero(n_);
@@ -218,6 +221,7 @@ const GameSolution& IlqGameSolver::Solve(const Eigen::VectorXd& x0, const Eigen:
   double ceiling = params_.trust_region;
   double previous_step = std::numeric_limits<double>::infinity();
   double best_step = previous_step;
+  double best_kept_step = previous_step;
   int best_iteration = 0;
   bool quadraticized_here = false;  // lq_ holds the derivatives at the current operating point
   sol.status = SolveStatus::kMaxIterations;
@@ -247,6 +251,11 @@ const GameSolution& IlqGameSolver::Solve(const Eigen::VectorXd& x0, const Eigen:
     const double cosine = it == 0 ? 1.0
                                   : step_states_.cwiseProduct(previous_step_states_).sum() /
                                         (step_states_.norm() * previous_step_states_.norm());
+    if (step_norm < best_kept_step) {  // the iterate closest to a fixed point so far
+      best_kept_step = step_norm;
+      best_states_ = sol.states;
+      best_controls_ = sol.controls;
+    }
     if (step_norm < kProgress * best_step) {
       best_step = step_norm;
       best_iteration = it;
@@ -269,6 +278,13 @@ const GameSolution& IlqGameSolver::Solve(const Eigen::VectorXd& x0, const Eigen:
     sol.log.push_back({it, step_norm, trust_region, eta});
     sol.states.swap(trial_states_);
     sol.controls.swap(trial_controls_);
+    quadraticized_here = false;
+  }
+  if (sol.status != SolveStatus::kConverged && best_kept_step < sol.step_norm) {
+    // Out of budget in a limit cycle: return the iterate whose LQ step was the shortest.
+    sol.states = best_states_;
+    sol.controls = best_controls_;
+    sol.step_norm = best_kept_step;
     quadraticized_here = false;
   }
   if (quadraticized_here) {

@@ -20,8 +20,9 @@
 // The iteration nevertheless converges when its steps are bounded, as ilqgames' 2020 trust
 // region does. So Δ starts at `trust_region`; it halves when a step points back against the
 // previous one (cosine < −0.5: the iteration overshot) and doubles otherwise, under a ceiling
-// that halves after 20 iterations without a 10% shorter step (a limit cycle through an active-set
-// change), never below `min_trust_region`. Measured over 2 dynamics × 2 Nash kinds × 3 cost
+// that halves after 10 iterations without a 10% shorter step (a limit cycle through an active-set
+// change), never below `min_trust_region`. A solve that runs out of budget returns the iterate
+// whose LQ step was the shortest (the closest to a fixed point), with status kMaxIterations. Measured over 2 dynamics × 2 Nash kinds × 3 cost
 // variants × 4 games from cold starts, 47 of 48 converge to 1e-4 (the rule "halve when the step
 // grows" managed 39, a fixed Δ 44). Convergence is judged on ‖δx*‖∞ (metres, m/s), and the
 // first-order residual is reported with the solution.
@@ -143,6 +144,7 @@ class IlqGameSolver {
   GameSolution solution_;
   Eigen::MatrixXd trial_states_, trial_controls_;
   Eigen::MatrixXd step_states_, previous_step_states_;  // δx*_{1..T} of this and the last LQ step
+  Eigen::MatrixXd best_states_, best_controls_;         // the iterate with the shortest LQ step
   std::vector<std::vector<Eigen::VectorXd>> grad_q_, grad_r_;
   Eigen::VectorXd dx_, lambda_, tmp_n_, tmp_M_, zero_x_;
   Eigen::Matrix2d R2_;

@@ -71,6 +71,17 @@ double PolygonSweptClearance(const Polygon& polygon, const Vec2& p0, const Vec2&
   return clearance;
 }
 
+bool SameObstacles(const ObstacleMap& a, const ObstacleMap& b) {
+  if (a.polygons.size() != b.polygons.size() || a.segments.size() != b.segments.size()) return false;
+  for (size_t i = 0; i < a.polygons.size(); ++i) {
+    if (a.polygons[i].vertices != b.polygons[i].vertices) return false;
+  }
+  for (size_t i = 0; i < a.segments.size(); ++i) {
+    if (a.segments[i].a != b.segments[i].a || a.segments[i].b != b.segments[i].b) return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -208,6 +219,7 @@ absl::Status ValidateSamplingMpcParams(const SamplingMpcParams& p) {
       {p.goal_weight, "params.goal_weight"},           {p.social_weight, "params.social_weight"},
       {p.wall_weight, "params.wall_weight"},           {p.static_speed, "params.static_speed"},
       {p.wall_hard_margin, "params.wall_hard_margin"}, {p.collision_distance, "params.collision_distance"},
+      {p.goal_tolerance, "params.goal_tolerance"},
   };
   for (const auto& [value, field] : non_negative) {
     if (absl::Status s = CheckNonNegative(value, field); !s.ok()) return s;
@@ -230,7 +242,6 @@ absl::StatusOr<SamplingMpcParams> PaperMpcParams(std::string_view scenario) {
     params.num_headings = 99;
     params.wall_weight = 4.0;
     params.wall_hard_margin = 0.1;
-    params.check_current_positions = true;
     return params;
   }
   return absl::NotFoundError(absl::StrCat("no paper planner parameters for scenario '", std::string(scenario),
@@ -332,18 +343,28 @@ Rejection SamplingMpcPlanner::Check(const PlanningProblem& problem, int* step, i
 }
 
 PlanCost SamplingMpcPlanner::Cost(const PlanningProblem& problem) const {
-  const int num_knots = params_.rollout_steps + 1;
+  // Knots 1..last are costed: the episode ends at the first knot within goal_tolerance.
+  int last = params_.rollout_steps;
+  for (int k = 1; k < params_.rollout_steps; ++k) {
+    if (params_.goal_tolerance > 0.0 && (problem.goal - rollout_[k]).norm() <= params_.goal_tolerance) {
+      last = k;
+      break;
+    }
+  }
+  const int num_knots = last + 1;
+  const int stride = params_.rollout_steps + 1;  // of human_pos_ / human_dir_
   const int num_humans = static_cast<int>(problem.humans.size());
   PlanCost cost;
 
   // Goal: the authors' normalised extra distance, summed over the rollout, squared.
-  const double d0 = goal_distance_;
+  const double d0 = route_distance_;
   const double full_step = problem.max_speed * problem.dt;
   double goal_sum = 0.0;
   for (int k = 1; k < num_knots; ++k) {
     const double s = std::min(k * full_step, d0);
     if (s <= 0.0) continue;
-    const double extra = (problem.goal - rollout_[k]).norm() - (d0 - s);
+    const double distance = route_ ? route_->At(rollout_[k]).distance : (problem.goal - rollout_[k]).norm();
+    const double extra = distance - (d0 - s);
     goal_sum += std::max(0.0, extra) / (2.0 * s);
   }
   cost.goal = params_.goal_weight * goal_sum * goal_sum;
@@ -357,8 +378,8 @@ PlanCost SamplingMpcPlanner::Cost(const PlanningProblem& problem) const {
   for (int j = 0; j < num_humans; ++j) {
     double sum = 0.0;
     for (int k = 1; k < num_knots; ++k) {
-      const Vec2 d = rollout_[k] - human_pos_[j * num_knots + k];
-      const Vec2& u = human_dir_[j * num_knots + k];
+      const Vec2 d = rollout_[k] - human_pos_[j * stride + k];
+      const Vec2& u = human_dir_[j * stride + k];
       if (u.x() == 0.0 && u.y() == 0.0) {
         sum += std::exp(-d.squaredNorm() * inv_static);
       } else {
@@ -437,6 +458,19 @@ absl::Status SamplingMpcPlanner::PlanStepInto(const PlanningProblem& problem, Pl
                                           : std::min(problem.robot_radius + params_.wall_hard_margin,
                                                      SweptClearance(problem.obstacles, r0, r0));
 
+  // The route around the walls (rebuilt only when the goal, the walls or the radius change).
+  if (params_.route_around_obstacles && !problem.obstacles.empty()) {
+    if (!route_ || route_goal_ != problem.goal || route_clearance_ != problem.robot_radius ||
+        !SameObstacles(route_obstacles_, problem.obstacles)) {
+      route_ = std::make_unique<ShortestPathField>(problem.obstacles, problem.goal, problem.robot_radius + params_.wall_margin);
+      route_goal_ = problem.goal;
+      route_obstacles_ = problem.obstacles;
+      route_clearance_ = problem.robot_radius;
+    }
+  } else {
+    route_.reset();
+  }
+  route_distance_ = route_ ? route_->At(r0).distance : goal_distance_;
   const Vec2 e0 = params_.heading_frame == HeadingFrame::kGoal && goal_distance_ > 0.0 ? Vec2(to_goal / goal_distance_)
                                                                                        : Vec2(1.0, 0.0);
 

@@ -29,11 +29,16 @@
 //           may not move at all: the authors' doorway safety layer, §1.2).
 // If every candidate (stop included) fails, the plan is kInfeasible and the command is zero.
 //
-// Costs of a feasible candidate (sums over k = 1..K; knot 0 is common to all candidates):
-//   goal    w_g·[Σ_k (‖g − r_k‖ − (D_0 − s_k)) / (2·s_k)]²,  s_k = min(k·v_max·dt, D_0)
+// Costs of a feasible candidate (sums over k = 1..K_g; knot 0 is common to all candidates;
+// K_g = the first knot within goal_tolerance of the goal, or K — the episode ends there):
+//   goal    w_g·[Σ_k (D(r_k) − (D_0 − s_k)) / (2·s_k)]²,  s_k = min(k·v_max·dt, D_0), D_0 = D(r_0)
 //           (the authors' normalised extra distance: each term ∈ [0, 1], 0 on the ideal
 //           straight full-speed path, 1 when moving straight away; a term with s_k = 0 is 0;
 //           the numerator, ≥ 0 by the triangle inequality, is clamped at 0 against rounding).
+//           D(r) = ‖g − r‖, or with route_around_obstacles the shortest-path length around the
+//           walls (atom/navigation.h): with straight rollouts, hard wall checks and a straight-
+//           line goal, a robot below a doorway finds every move worse than stopping (measured:
+//           the robot stalled 30 s below the door in every conservative `doorway` round).
 //   social  w_s·Σ_j [Σ_k G(r_k − h_{j,k}; u_{j,k})]², with the asymmetric Gaussian of Kirby
 //           (2010) oriented by the predicted velocity u_{j,k} = (h_{j,k} − h_{j,k−1})/dt:
 //             G(d; u) = exp(−a²/(2σ_a²) − l²/(2σ_side²)),  a = d·û, l = û × d,
@@ -64,6 +69,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "atom/navigation.h"
 #include "atom/predictor.h"
 #include "atom/types.h"
 
@@ -174,10 +180,21 @@ struct SamplingMpcParams {
   double sigma_static = 1.0;   // m, isotropic, for a human slower than static_speed
   double static_speed = 0.01;  // m/s
 
+  bool route_around_obstacles = true;   // goal progress measured along the shortest path around walls
   double wall_margin = 0.3;              // m of clearance (beyond the robot radius) where the wall cost starts
   double wall_hard_margin = 0.0;         // m added to the robot radius in the hard wall check
-  double collision_distance = 0.5;       // m, centre distance to a predicted human (DESIGN.md)
-  bool check_current_positions = false;  // also keep r_1 clear of each human's knot 0
+  // m, centre distance kept from a predicted human: the collision distance of DESIGN.md (0.5)
+  // plus a 0.1 m buffer for prediction error (at 0.5 exactly, a prediction 2 mm off already
+  // counted as a collision in `corridor`).
+  double collision_distance = 0.6;
+  // Also keep r_1 clear of each human's knot 0: a human may stop at any moment (a scripted one
+  // does, at the end of its script), so the next point keeps the collision distance from where
+  // the human is now (the authors' doorway safety layer, §1.2; here in every scenario).
+  bool check_current_positions = true;
+  // Knots after the first one within goal_tolerance of the goal cost nothing: the episode ends
+  // there (without this a robot 0.6 m short of its goal preferred standing still to arriving
+  // 1.4 m from a waiting human: the remaining knots at the goal kept paying social cost).
+  double goal_tolerance = 0.3;  // 0: cost every knot
 };
 
 // InvalidArgument naming the field: num_headings ∉ [1, 3600], rollout_steps ∉ [1, 200], an
@@ -188,8 +205,7 @@ absl::Status ValidateSamplingMpcParams(const SamplingMpcParams& params);
 // The paper's per-scenario settings (§1.7): "exchange" and "corridor" 49 headings, wall
 // weight 1.0; "doorway" 99 headings, wall weight 4.0, wall_hard_margin 0.1 (so the planner
 // never proposes a point inside the authors' lower-wall keep-out box x ∈ [1.8, 3],
-// y ≤ 1.95, which the env's safety layer would refuse) and check_current_positions (their
-// 0.5 m check against the human's current position). NotFound for other names.
+// y ≤ 1.95, which the env's safety layer would refuse). NotFound for other names.
 absl::StatusOr<SamplingMpcParams> PaperMpcParams(std::string_view scenario);
 
 enum class Rejection : std::uint8_t {
@@ -245,7 +261,13 @@ class SamplingMpcPlanner final : public Planner {
   std::vector<CandidateResult> candidates_;
 
   // Per-step state (workspaces, sized on demand and then reused).
-  double goal_distance_ = 0.0;       // D_0
+  double goal_distance_ = 0.0;       // ‖g − r_0‖ (where rollouts stop)
+  double route_distance_ = 0.0;      // D_0 = D(r_0)
+  // The route field of the last (goal, obstacles, radius); rebuilt when they change.
+  std::unique_ptr<ShortestPathField> route_;
+  Vec2 route_goal_ = Vec2::Zero();
+  ObstacleMap route_obstacles_;
+  double route_clearance_ = -1.0;
   double wall_limit_ = 0.0;          // min(R + wall_hard_margin, c_0)
   Path2 rollout_;                    // K + 1 knots
   std::vector<Vec2> human_pos_;      // [j·(K+1) + k] = h_{j,k}

@@ -44,6 +44,7 @@ struct SolverSummary {
   std::string status;  // "converged", "max_iterations", "max_time", "numerical_failure"; "" if none
   int iterations = 0;
   double residual = 0.0;             // first-order (Nash stationarity) residual at the returned solution
+  double step_norm = 0.0;            // the last LQ step's largest state change: the distance to the fixed point
   int unconverged_sigma_solves = 0;  // AToM: sigma-point solves of this step's update that did not converge
   std::string message;               // why a solve or the belief update failed; "" if nothing did
 };

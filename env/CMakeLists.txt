@@ -28,3 +28,13 @@ target_include_directories(atom_env PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(atom_env
   PUBLIC atom atom_scenario_proto box2d::box2d absl::status absl::statusor absl::span
   PRIVATE atom_warnings absl::strings absl::str_format)
+
+# Frames (env/render.h): Cairo via pkg-config, kept out of atom_env so the core env does not
+# need it.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET GLOBAL cairo)  # GLOBAL: tests link it too
+add_library(atom_render render.cc)
+target_include_directories(atom_render PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(atom_render
+  PUBLIC atom_env absl::status absl::statusor
+  PRIVATE atom_warnings PkgConfig::CAIRO absl::strings absl::str_format)

@@ -201,12 +201,16 @@ ObstacleMap ScenarioSpec::Obstacles() const {
     }
   }
   if (bounds.solid) {
-    const Vec2 a = bounds.min, c = bounds.max;
-    const Vec2 b(c.x(), a.y()), d(a.x(), c.y());
-    map.segments.push_back({a, b});
-    map.segments.push_back({b, c});
-    map.segments.push_back({c, d});
-    map.segments.push_back({d, a});
+    // Four slabs just outside the box, not its four sides as segments: a segment is two-sided,
+    // so an agent model that crosses one (an intermediate iterate of the game solver does) is
+    // pushed further out; a slab's signed distance is negative inside and pushes back into the
+    // map. The slabs overlap at the corners so the corners are closed.
+    const double t = kBoundsSlabThickness;
+    const Vec2 lo = bounds.min, hi = bounds.max;
+    map.polygons.push_back(Rectangle(lo.x() - t, lo.y() - t, hi.x() + t, lo.y()));  // below
+    map.polygons.push_back(Rectangle(lo.x() - t, hi.y(), hi.x() + t, hi.y() + t));  // above
+    map.polygons.push_back(Rectangle(lo.x() - t, lo.y() - t, lo.x(), hi.y() + t));  // left
+    map.polygons.push_back(Rectangle(hi.x(), lo.y() - t, hi.x() + t, hi.y() + t));  // right
   }
   return map;
 }
@@ -260,6 +264,16 @@ std::optional<FieldError> FindScenarioError(const ScenarioSpec& spec) {
       ++humans;
     }
     if (auto e = CheckPositive(f + ".radius", a.radius)) return e;
+    if (a.belief_prior) {
+      const BeliefPrior& b = *a.belief_prior;
+      if (!(Finite(b.v_max) && b.v_max > 0.0)) {
+        return Err(f + ".belief_prior.v_max", absl::StrFormat("%g must be a finite number > 0", b.v_max));
+      }
+      if (!(Finite(b.preferred_distance) && b.preferred_distance >= 0.0)) {
+        return Err(f + ".belief_prior.preferred_distance",
+                   absl::StrFormat("%g must be a finite number >= 0", b.preferred_distance));
+      }
+    }
     if (!Finite(a.max_speed) || a.max_speed < 0.0) {
       return Err(f + ".max_speed", absl::StrFormat("%g must be a finite number >= 0", a.max_speed));
     }

@@ -46,6 +46,14 @@ struct BoundsSpec {
 
 inline constexpr double kDefaultRadius = 0.25;
 
+// A human's initial belief about an agent's behaviour (scenario.proto BeliefPrior).
+struct BeliefPrior {
+  double v_max = 0.0;               // m/s
+  double preferred_distance = 0.0;  // m
+};
+
+inline constexpr double kBoundsSlabThickness = 1.0;  // m
+
 struct AgentSpec {
   std::string name;
   AgentKind kind = AgentKind::kHuman;
@@ -54,6 +62,7 @@ struct AgentSpec {
   double radius = kDefaultRadius;
   double max_speed = 0.0;  // robot: the action's speed cap (> 0); humans: 0 = none
   Vec2 initial_velocity = Vec2::Zero();
+  std::optional<BeliefPrior> belief_prior;
 };
 
 enum class DetourSide : std::uint8_t { kLeft, kRight };
@@ -150,7 +159,8 @@ struct ScenarioSpec {
   int robot_index() const;
   const AgentSpec& robot() const { return agents.at(robot_index()); }
   double robot_max_speed() const { return robot().max_speed; }
-  // All walls as an ObstacleMap (polygons and segments; the solid bounds' sides as segments).
+  // All walls as an ObstacleMap (polygons and segments; solid bounds as four slabs of
+  // kBoundsSlabThickness just outside the box).
   ObstacleMap Obstacles() const;
 };
 

@@ -237,6 +237,7 @@ class Converter {
       if (a.has_radius()) out.radius = a.radius();
       out.max_speed = a.max_speed();
       out.initial_velocity = ToVec2(a.initial_velocity());
+      if (a.has_belief_prior()) out.belief_prior = BeliefPrior{a.belief_prior().v_max(), a.belief_prior().preferred_distance()};
       s.agents.push_back(std::move(out));
     }
     for (int r = 0; r < p.rounds_size(); ++r) {

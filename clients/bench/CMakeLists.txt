@@ -1,12 +1,17 @@
-# atom-bench: the in-process benchmark driver (closed loop, metrics, output files).
+# atom-bench: the benchmark driver (closed loop, metrics, summaries, the dataset mode).
 add_library(atom_bench_lib
   closed_loop.cc
+  experiment.cc
   output.cc
+  policies.cc
+  summary.cc
+  dataset_mode.cc
 )
 target_include_directories(atom_bench_lib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(atom_bench_lib
-  PUBLIC atom atom_env absl::status absl::statusor
-  PRIVATE atom_warnings absl::strings absl::str_format nlohmann_json::nlohmann_json)
+  PUBLIC atom atom_env atom_dataset absl::status absl::statusor nlohmann_json::nlohmann_json
+  PRIVATE atom_warnings absl::strings absl::str_format Threads::Threads)
 
 add_executable(atom-bench main.cc)
+target_compile_definitions(atom-bench PRIVATE ATOM_PLOT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/plots.py")
 target_link_libraries(atom-bench PRIVATE atom_bench_lib atom_warnings CLI11::CLI11 absl::strings absl::str_format)

@@ -1,15 +1,25 @@
-// atom-bench: runs scenarios round by round in-process with a predictor and a planner, and
-// writes the paper's per-round metrics.
+// atom-bench: reproduces the AToM paper's experiments — closed-loop rounds of the three
+// scenarios with every predictor feeding the sampling MPC — and evaluates predictors on real
+// pedestrians (ETH/UCY).
 //
-//   atom-bench --scenario exchange|corridor|doorway|all|PATH [--rounds N] [--seed S] [--out DIR]
-//              [--predictor none] [--planner go_to_goal]
+//   atom-bench --scenario exchange|corridor|doorway|all|PATH [--predictors atom,game_static,cv,sf]
+//              [--planner sampling_mpc|go_to_goal] [--seeds K] [--seed S] [--rounds N] [--jobs J]
+//              [--out DIR] [--no-plots]
+//   atom-bench --dataset DIR [--predictors cv,sf,atom] [--goals heading,track_end]
+//              [--max-windows N] [--jobs J] [--out DIR]
 //
-// Progress goes to stderr (one line per round), the table to stdout, and DIR/metrics.csv,
-// DIR/episodes.jsonl and DIR/rounds.jsonl are written atomically at the end (formats in
-// clients/bench/output.h). Exit status: 0 on success, 1 on a run error, 2 on bad arguments.
+// Closed loop: progress with ETA on stderr; the per-round table, the paper-style comparison
+// and the claims on stdout; DIR/metrics.csv (one row per scenario × predictor × seed × round),
+// DIR/summary.json (means and 95% CIs over seeds), DIR/episodes.jsonl (every step, every
+// prediction, θ̂), DIR/rounds.jsonl, and PNG plots (clients/bench/plots.py, matplotlib) —
+// all written atomically. Exit status: 0 on success, 1 on a run error, 2 on bad arguments.
+#include <unistd.h>
+
+#include <chrono>
 #include <cstdint>
+#include <cstdlib>
+#include <filesystem>
 #include <iostream>
-#include <memory>
 #include <string>
 #include <vector>
 
@@ -18,10 +28,11 @@
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "absl/strings/str_join.h"
-#include "clients/bench/closed_loop.h"
+#include "absl/strings/str_split.h"
+#include "clients/bench/dataset_mode.h"
+#include "clients/bench/experiment.h"
 #include "clients/bench/output.h"
-#include "env/env.h"
+#include "clients/bench/summary.h"
 #include "env/scenario_loader.h"
 
 namespace atom::bench {
@@ -29,89 +40,100 @@ namespace {
 
 struct Args {
   std::string scenario = "all";
-  int rounds = 0;  // 0 = all of the scenario's rounds
+  std::string predictors = "atom,game_static,cv,sf";
+  std::string planner = "sampling_mpc";
+  int seeds = 1;
   std::uint64_t seed = 0;
+  int rounds = 0;
+  int jobs = 2;
   std::string out = "out/bench";
-  std::string predictor = "none";
-  std::string planner = "go_to_goal";
+  bool plots = true;
+  std::string plot_script = ATOM_PLOT_SCRIPT;
+  std::string dataset;
+  std::string goals = "heading,track_end";
+  int max_windows = 0;
 };
 
-// Predictors and planners known to atom-bench; later ones are added here.
-absl::StatusOr<std::unique_ptr<Predictor>> MakePredictor(const std::string& kind, const env::Env& env) {
-  if (kind == "none") return std::unique_ptr<Predictor>();
-  return absl::InvalidArgumentError(absl::StrCat("--predictor: unknown predictor '", kind, "' (available: none)"));
+std::vector<std::string> SplitList(const std::string& s) {
+  std::vector<std::string> out;
+  for (absl::string_view part : absl::StrSplit(s, ',', absl::SkipEmpty())) out.emplace_back(part);
+  return out;
 }
 
-absl::StatusOr<std::unique_ptr<RobotPolicy>> MakePolicy(const std::string& kind, const env::Env& env) {
-  if (kind == "go_to_goal") return std::unique_ptr<RobotPolicy>(std::make_unique<GoToGoalPolicy>());
-  return absl::InvalidArgumentError(absl::StrCat("--planner: unknown planner '", kind, "' (available: go_to_goal)"));
-}
-
-int Run(const Args& args) {
-  std::vector<std::string> scenarios;
-  if (args.scenario == "all") {
-    scenarios = env::BuiltinScenarioNames();
-  } else {
-    scenarios = {args.scenario};
-  }
-  std::string csv = MetricsCsvHeader();
-  std::string episodes;
-  std::string rounds_jsonl;
-  std::string table = TableHeader();
-
-  for (const std::string& name : scenarios) {
-    absl::StatusOr<env::Env> env = env::MakeEnv(name);
-    if (!env.ok()) {
-      std::cerr << "atom-bench: " << env.status().message() << "\n";
-      return 2;
-    }
-    absl::StatusOr<std::unique_ptr<Predictor>> predictor = MakePredictor(args.predictor, *env);
-    absl::StatusOr<std::unique_ptr<RobotPolicy>> policy = MakePolicy(args.planner, *env);
-    if (!predictor.ok() || !policy.ok()) {
-      std::cerr << "atom-bench: " << (!predictor.ok() ? predictor.status() : policy.status()).message() << "\n";
-      return 2;
-    }
-    const int available = env->Spec().num_rounds;
-    if (args.rounds > available) {
-      std::cerr << "atom-bench: --rounds " << args.rounds << ": scenario '" << env->Spec().scenario << "' has only "
-                << available << " rounds\n";
-      return 2;
-    }
-    const int rounds = args.rounds > 0 ? args.rounds : available;
-    const RunLabels labels{env->Spec().scenario, args.predictor, std::string((*policy)->Name()), args.seed};
-    for (int r = 0; r < rounds; ++r) {
-      absl::StatusOr<RoundResult> result =
-          RunRound(*env, r, RoundSeed(args.seed, r), predictor->get(), **policy);
-      if (!result.ok()) {
-        std::cerr << "atom-bench: " << labels.scenario << " round " << r + 1 << ": " << result.status() << "\n";
-        return 1;
-      }
-      const RoundMetrics& m = result->metrics;
-      std::cerr << absl::StrFormat(
-          "[%s] round %d/%d (%s): %d steps, %s, detour %.3f m, min dist %.3f m, %d collision%s (%.1f ms)\n",
-          labels.scenario, r + 1, rounds, result->label, m.steps,
-          m.time_to_goal.reached ? absl::StrFormat("goal in %.1f s", m.time_to_goal.seconds)
-                                 : absl::StrFormat("goal not reached (%s)", result->terminated ? "terminated" : "truncated"),
-          m.detour, m.min_distance_any, m.collisions, m.collisions == 1 ? "" : "s", result->wall_time_s * 1e3);
-      absl::StrAppend(&csv, MetricsCsvRow(labels, *result));
-      absl::StrAppend(&episodes, EpisodeJsonLines(labels, env->Spec(), *result));
-      absl::StrAppend(&rounds_jsonl, RoundJsonLine(labels, *result));
-      absl::StrAppend(&table, TableRow(labels, *result));
+// A one-line progress bar with ETA, redrawn in place on a terminal, logged per 10% otherwise.
+class Progress {
+ public:
+  Progress() : tty_(::isatty(STDERR_FILENO) != 0), start_(std::chrono::steady_clock::now()) {}
+  void Update(const RunLabels& labels, const RoundResult& round, int done, int total) {
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    const double eta = done > 0 ? elapsed * (total - done) / done : 0.0;
+    const int width = 30, filled = total > 0 ? width * done / total : width;
+    const std::string bar = std::string(filled, '#') + std::string(width - filled, '.');
+    const std::string line = absl::StrFormat("[%s] %3d%% %d/%d rounds  %s/%s r%d  elapsed %.0fs  ETA %.0fs", bar,
+                                             total > 0 ? 100 * done / total : 100, done, total, labels.scenario,
+                                             labels.predictor, round.round + 1, elapsed, eta);
+    if (tty_) {
+      std::cerr << "\r" << line << (done == total ? "\n" : "") << std::flush;
+    } else if (done == total || 10 * done / total != 10 * (done - 1) / total) {
+      std::cerr << line << "\n";
     }
   }
 
-  std::cout << table << "(* = goal not reached: time to goal is the round's duration)\n";
+ private:
+  bool tty_;
+  std::chrono::steady_clock::time_point start_;
+};
+
+int RunClosedLoop(const Args& args) {
+  ExperimentConfig config;
+  config.scenarios = args.scenario == "all" ? env::BuiltinScenarioNames() : std::vector<std::string>{args.scenario};
+  config.predictors = SplitList(args.predictors);
+  config.planner = args.planner;
+  config.seeds = args.seeds;
+  config.first_seed = args.seed;
+  config.rounds = args.rounds;
+  config.jobs = args.jobs;
+  Progress progress;
+  absl::StatusOr<std::vector<RunResult>> runs = RunExperiment(
+      config, [&](const RunLabels& l, const RoundResult& r, int done, int total) { progress.Update(l, r, done, total); });
+  if (!runs.ok()) {
+    std::cerr << "atom-bench: " << runs.status().message() << "\n";
+    return runs.status().code() == absl::StatusCode::kInvalidArgument ? 2 : 1;
+  }
+
+  std::string csv = MetricsCsvHeader(), episodes, rounds_jsonl, table = TableHeader();
+  for (const RunResult& run : *runs) {
+    for (const RoundResult& round : run.rounds) {
+      absl::StrAppend(&csv, MetricsCsvRow(run.labels, round));
+      absl::StrAppend(&episodes, EpisodeJsonLines(run.labels, run.spec, round));
+      absl::StrAppend(&rounds_jsonl, RoundJsonLine(run.labels, round));
+      if (run.labels.seed == args.seed) absl::StrAppend(&table, TableRow(run.labels, round));
+    }
+  }
+  const nlohmann::json summary = Summarize(*runs);
+  std::cout << "Per round (seed " << args.seed << "):\n"
+            << table << "(* = goal not reached: time to goal is the round's duration)\n"
+            << "\nComparison (mean ± 95% CI over " << args.seeds << " seed" << (args.seeds == 1 ? "" : "s") << "):"
+            << ComparisonTable(summary) << "\nClaims of the paper:\n"
+            << ClaimsReport(summary);
+
   const std::filesystem::path out(args.out);
-  for (const auto& [file, contents] : {std::pair<std::string, const std::string*>{"metrics.csv", &csv},
-                                       {"episodes.jsonl", &episodes},
-                                       {"rounds.jsonl", &rounds_jsonl}}) {
-    if (absl::Status s = WriteFileAtomically(out / file, *contents); !s.ok()) {
+  for (const auto& [file, contents] :
+       {std::pair<std::string, std::string>{"metrics.csv", csv}, {"summary.json", summary.dump(2) + "\n"},
+        {"episodes.jsonl", episodes}, {"rounds.jsonl", rounds_jsonl}}) {
+    if (absl::Status s = WriteFileAtomically(out / file, contents); !s.ok()) {
       std::cerr << "atom-bench: " << s.message() << "\n";
       return 1;
     }
   }
-  std::cout << "wrote " << (out / "metrics.csv").string() << ", " << (out / "episodes.jsonl").string() << ", "
-            << (out / "rounds.jsonl").string() << "\n";
+  std::cout << "\nwrote " << (out / "metrics.csv").string() << ", summary.json, episodes.jsonl, rounds.jsonl\n";
+  if (args.plots) {
+    const std::string command = absl::StrCat("/usr/bin/python3 '", args.plot_script, "' '", out.string(), "'");
+    if (std::system(command.c_str()) != 0) {
+      std::cerr << "atom-bench: plotting failed (" << command << "); the data files are complete\n";
+      return 1;
+    }
+  }
   return 0;
 }
 
@@ -120,19 +142,34 @@ int Run(const Args& args) {
 
 int main(int argc, char** argv) {
   atom::bench::Args args;
-  CLI::App app{"atom-bench: run AToM Gym scenarios round by round and write per-round metrics"};
+  CLI::App app{"atom-bench: the AToM paper's experiments (closed loop) and real-pedestrian evaluation (--dataset)"};
   app.add_option("--scenario", args.scenario, "exchange, corridor, doorway, all, or a .textproto path")
       ->capture_default_str();
-  app.add_option("--rounds", args.rounds, "number of rounds to run from round 1 (default: all)")
-      ->check(CLI::NonNegativeNumber);
-  app.add_option("--seed", args.seed, "run seed (each round derives its own)")->capture_default_str();
+  app.add_option("--predictors", args.predictors, "comma-separated: atom, game_static, cv, sf (none: no predictor)")
+      ->capture_default_str();
+  app.add_option("--planner", args.planner, "robot planner: sampling_mpc or go_to_goal")->capture_default_str();
+  app.add_option("--seeds", args.seeds, "runs per scenario and predictor (seeds S, S+1, ...)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--seed", args.seed, "first run seed (each round derives its own)")->capture_default_str();
+  app.add_option("--rounds", args.rounds, "rounds per run from round 1 (default: all)")->check(CLI::NonNegativeNumber);
+  app.add_option("--jobs", args.jobs, "runs (or dataset windows) in parallel")->check(CLI::Range(1, 64))->capture_default_str();
   app.add_option("--out", args.out, "output directory")->capture_default_str();
-  app.add_option("--predictor", args.predictor, "human-motion predictor: none")->capture_default_str();
-  app.add_option("--planner", args.planner, "robot planner: go_to_goal")->capture_default_str();
+  app.add_flag("!--no-plots", args.plots, "do not draw the PNG plots");
+  app.add_option("--plot-script", args.plot_script, "the plotting script")->capture_default_str();
+  app.add_option("--dataset", args.dataset, "evaluate predictors on an ETH/UCY folder instead of the closed loop");
+  app.add_option("--goals", args.goals, "--dataset: goal sources for atom/sf: heading, track_end")->capture_default_str();
+  app.add_option("--max-windows", args.max_windows, "--dataset: evenly spaced windows per scene (0: all)")
+      ->check(CLI::NonNegativeNumber);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
-  return atom::bench::Run(args);
+  if (!args.dataset.empty()) {
+    const bool predictors_given = app.count("--predictors") > 0;
+    return atom::bench::RunDatasetMode(args.dataset, predictors_given ? args.predictors : "cv,sf,atom", args.goals,
+                                       args.max_windows, args.jobs, args.out);
+  }
+  return atom::bench::RunClosedLoop(args);
 }

@@ -11,6 +11,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "clients/bench/summary.h"
 
 namespace atom::bench {
 namespace {
@@ -33,7 +34,8 @@ std::string MetricsCsvRow(const RunLabels& labels, const RoundResult& r) {
   return absl::StrCat(labels.scenario, ",", labels.predictor, ",", labels.planner, ",", labels.seed, ",", r.round + 1,
                       ",", m.steps, ",", ValidOrEmpty(m.human_error, m.human_error.ade), ",",
                       ValidOrEmpty(m.human_error, m.human_error.fde), ",",
-                      ValidOrEmpty(m.belief_error, m.belief_error.ade), ",", Fixed6(m.detour), ",",
+                      ModelsBelief(labels.predictor) ? ValidOrEmpty(m.belief_error, m.belief_error.ade) : std::string(),
+                      ",", Fixed6(m.detour), ",",
                       Fixed6(m.min_distance_any), ",", absl::StrFormat("%.3f", m.time_to_goal.seconds), ",",
                       m.collisions, "\n");
 }
@@ -61,6 +63,29 @@ std::string EpisodeJsonLines(const RunLabels& labels, const env::EnvSpec& spec, 
                         {"vy", a.velocity.y()}});
     }
     line["agents"] = std::move(agents);
+    if (k < r.record.predictions.size()) {  // the prediction made at this knot
+      const Prediction& p = r.record.predictions[k];
+      nlohmann::json trajectories = nlohmann::json::array();
+      for (const Path2& path : p.trajectories) {
+        nlohmann::json points = nlohmann::json::array();
+        for (const Vec2& q : path) points.push_back(Vec(q));
+        trajectories.push_back(std::move(points));
+      }
+      nlohmann::json prediction{{"trajectories", std::move(trajectories)}};
+      if (p.theta_mean.size() > 0) {
+        prediction["theta"] = std::vector<double>(p.theta_mean.data(), p.theta_mean.data() + p.theta_mean.size());
+        prediction["theta_sd"] = nlohmann::json::array();
+        for (int j = 0; j < p.theta_cov.rows(); ++j) prediction["theta_sd"].push_back(std::sqrt(p.theta_cov(j, j)));
+      }
+      if (!p.solver.status.empty()) {
+        prediction["solver"] = {{"status", p.solver.status},
+                                {"iterations", p.solver.iterations},
+                                {"residual", p.solver.residual},
+                                {"step_norm", p.solver.step_norm},
+                                {"unconverged_sigma_solves", p.solver.unconverged_sigma_solves}};
+      }
+      line["prediction"] = std::move(prediction);
+    }
     if (k > 0) {
       line["command"] = Vec(r.commands[k - 1]);
       line["reward"] = r.rewards[k - 1];

@@ -5,6 +5,8 @@
 // This binary replaces the global operator new to count allocations (NoAllocationAfterWarmUp).
 #include "atom/planner.h"
 
+#include "atom/navigation.h"
+
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -247,10 +249,13 @@ TEST(SamplingMpcPlannerTest, WallChecksAgreeWithTheGeometryLibrary) {
     for (int c = 0; c < planner->num_candidates(); ++c) {
       const Path2 rollout = CandidateRollout(params, problem, c);
       double swept = kInf, wall = 0.0;
+      bool arrived = false;  // knots after the first one within goal_tolerance cost nothing
       for (size_t k = 1; k < rollout.size(); ++k) {
         swept = std::min(swept, SweptClearance(problem.obstacles, rollout[k - 1], rollout[k]));
+        if (arrived) continue;
         const double x = std::max(0.0, 0.3 - (NearestObstacle(problem.obstacles, rollout[k])->distance - 0.25)) / 0.3;
         wall += x * x;
+        arrived = params.goal_tolerance > 0.0 && (problem.goal - rollout[k]).norm() <= params.goal_tolerance;
       }
       if (std::abs(swept - limit) < 1e-9) continue;  // too close to call
       const CandidateResult& result = planner->candidates()[c];
@@ -404,13 +409,16 @@ TEST(SamplingMpcPlannerTest, HumanPassingThroughTheRobotBetweenKnotsIsRejected) 
 
 TEST(SamplingMpcPlannerTest, CrossingWhereAHumanHasAlreadyBeenIsAllowed) {
   // The human leaves the spot (1, 0) upwards at 1.5 m/s as the robot heads for it: the paths
-  // intersect (segment–segment distance 0) but the two are never closer than 0.83 m.
-  auto planner = MakePlanner();
+  // intersect (segment–segment distance 0) but the two are never closer than 0.83 m. (The check
+  // against the human's current position is what this test isolates away.)
+  SamplingMpcParams synchronised_only;
+  synchronised_only.check_current_positions = false;
+  auto planner = MakePlanner(synchronised_only);
   PlanningProblem problem = FreeProblem(Vec2(0, 0), Vec2(10, 0));
   problem.humans = {CvHuman(Vec2(1, 0), Vec2(0, 1.5))};
   const Plan plan = MustPlan(*planner, problem);
   ASSERT_TRUE(planner->candidates()[1].feasible());
-  EXPECT_GE(SampledMinDistance(CandidateRollout(SamplingMpcParams(), problem, 1), problem.humans[0]), 0.8);
+  EXPECT_GE(SampledMinDistance(CandidateRollout(synchronised_only, problem, 1), problem.humans[0]), 0.8);
   EXPECT_EQ(plan.heading_index, 0);
   EXPECT_EQ(plan.speed_index, 0);
 }
@@ -419,12 +427,13 @@ TEST(SamplingMpcPlannerTest, CheckCurrentPositionsKeepsTheFirstStepOffTheHumansS
   // The human is predicted to leave (1, 0) fast; the robot's first step lands on that spot.
   PlanningProblem problem = FreeProblem(Vec2(0, 0), Vec2(10, 0));
   problem.humans = {CvHuman(Vec2(1, 0), Vec2(2, 0))};
-  auto trusting = MakePlanner();
+  SamplingMpcParams trust;
+  trust.check_current_positions = false;
+  auto trusting = MakePlanner(trust);
   const Plan plan = MustPlan(*trusting, problem);
   EXPECT_TRUE(trusting->candidates()[1].feasible());
   EXPECT_EQ(plan.heading_index, 0);
-  SamplingMpcParams params;
-  params.check_current_positions = true;
+  SamplingMpcParams params;  // the default checks the current positions
   auto cautious = MakePlanner(params);
   const Plan careful = MustPlan(*cautious, problem);
   EXPECT_EQ(cautious->candidates()[1].rejection, Rejection::kHuman);
@@ -608,6 +617,7 @@ TEST(SamplingMpcPlannerTest, WallCostIsASquaredClearanceHinge) {
   // each of the 6 knots: 2.5·6·(0.15/0.3)².
   SamplingMpcParams params;
   params.wall_weight = 2.5;
+  params.goal_tolerance = 0.0;  // every knot costed, even after arriving
   auto planner = MakePlanner(params);
   PlanningProblem problem = FreeProblem(Vec2(0.4, 5), Vec2(0.4, 9));
   problem.obstacles.polygons = {Rectangle(-1, 0, 0, 10)};
@@ -944,6 +954,49 @@ TEST(PlanningProblemTest, NoAllocationAfterWarmUp) {
   const long allocations = g_allocations.load() - before;
   EXPECT_TRUE(ok);
   EXPECT_EQ(allocations, 0);
+}
+
+// The episode ends at the goal: knots after the first one within goal_tolerance cost nothing.
+// Without that, a robot 0.6 m short of its goal could prefer standing still to arriving 1.4 m
+// from a human waiting beside the goal (the knots at the goal kept paying social cost).
+TEST(SamplingMpcPlannerTest, KnotsAfterArrivingCostNothing) {
+  PlanningProblem problem = FreeProblem(Vec2(2.4, 8.63), Vec2(2.5, 8.0));
+  problem.humans = {CvHuman(Vec2(2.5, 6.6), Vec2(0, 0))};
+  auto planner = MakePlanner();
+  const Plan plan = MustPlan(*planner, problem);
+  // Candidate 1 (straight at the goal, full speed) is at the goal from knot 1 on.
+  const double g1 = std::exp(-(Vec2(2.5, 8.0) - Vec2(2.5, 6.6)).squaredNorm() / 2.0);  // σ_static = 1
+  EXPECT_NEAR(planner->candidates()[1].cost.social, 4.0 * g1 * g1, 1e-12) << "only knot 1 is costed";
+  EXPECT_GT(plan.speed, 0.0);
+  EXPECT_LE((plan.trajectory[1] - problem.goal).norm(), 0.3) << "arrives in one step";
+  SamplingMpcParams every_knot;
+  every_knot.goal_tolerance = 0.0;
+  auto old_rule = MakePlanner(every_knot);
+  MustPlan(*old_rule, problem);
+  EXPECT_NEAR(old_rule->candidates()[1].cost.social, 4.0 * 36.0 * g1 * g1, 1e-12) << "all six knots at the goal";
+}
+
+// Goal progress is measured along the shortest path around walls. Below the doorway (solid
+// bounds at y = 0 and y = 5, as in the scenario), moving up towards the door shortens the route,
+// which straight-line progress undervalues for a goal behind the lower wall block.
+TEST(SamplingMpcPlannerTest, GoalProgressFollowsTheRouteThroughTheDoor) {
+  PlanningProblem problem = FreeProblem(Vec2(1.39, 1.23), Vec2(5.0, 1.0));
+  problem.max_speed = 0.6;
+  problem.obstacles.polygons = {Rectangle(2, 3.25, 3, 5), Rectangle(2, 0, 3, 1.75)};
+  problem.obstacles.segments = {{Vec2(-1, 0), Vec2(6, 0)}, {Vec2(-1, 5), Vec2(6, 5)}};
+  const SamplingMpcParams routed = PaperMpcParams("doorway").value();
+  auto planner = MakePlanner(routed);
+  const Plan plan = MustPlan(*planner, problem);
+  const ShortestPathField route(problem.obstacles, problem.goal, problem.robot_radius + routed.wall_margin);
+  EXPECT_LT(route.At(plan.trajectory[1]).distance, route.At(problem.robot.position).distance) << "progress along the route";
+  EXPECT_GT(plan.velocity.y(), 0.0) << "heads up towards the door";
+  SamplingMpcParams straight = routed;
+  straight.route_around_obstacles = false;
+  auto straight_line = MakePlanner(straight);
+  const Plan naive = MustPlan(*straight_line, problem);
+  const double d0 = route.At(problem.robot.position).distance;
+  EXPECT_GT(d0 - route.At(plan.trajectory[1]).distance, 2.0 * (d0 - route.At(naive.trajectory[1]).distance))
+      << "routing makes more than twice the progress along the way through the door";
 }
 
 }  // namespace

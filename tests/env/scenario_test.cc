@@ -108,12 +108,18 @@ TEST(ScenarioTest, DoorwayMatchesThePaper) {
   EXPECT_DOUBLE_EQ(s->bounds.min.y(), 0.0);
   EXPECT_DOUBLE_EQ(s->bounds.max.y(), 5.0);
   const ObstacleMap obstacles = s->Obstacles();
-  ASSERT_EQ(obstacles.polygons.size(), 2u);
+  ASSERT_EQ(obstacles.polygons.size(), 2u + 4u);  // the two blocks, then the solid bounds' slabs
   EXPECT_TRUE(ContainsPoint(obstacles.polygons[0], {2.5, 3.3}));   // upper block y ∈ [3.25, 5]
   EXPECT_TRUE(ContainsPoint(obstacles.polygons[1], {2.5, 1.7}));   // lower block y ∈ [0, 1.75]
   EXPECT_FALSE(ContainsPoint(obstacles.polygons[0], {2.5, 3.2}));  // door y ∈ [1.75, 3.25]
   EXPECT_FALSE(ContainsPoint(obstacles.polygons[1], {2.5, 1.8}));
-  EXPECT_EQ(obstacles.segments.size(), 4u);  // the solid bounds
+  EXPECT_TRUE(obstacles.segments.empty());
+  // The slabs enclose the map: outside points are inside a slab (negative signed distance),
+  // inside points are not.
+  for (const Vec2 out : {Vec2(2.5, -0.2), Vec2(2.5, 5.2), Vec2(-1.2, 2.5), Vec2(6.2, 2.5), Vec2(6.3, 5.3)}) {
+    EXPECT_LT(NearestObstacle(obstacles, out)->distance, 0.0) << out.transpose();
+  }
+  EXPECT_NEAR(NearestObstacle(obstacles, {0.0, 4.0})->distance, 1.0, 1e-12);  // 1 m below the top bound
   ASSERT_EQ(s->num_rounds(), 15);
   const double kV[] = {0.5, 0.5, 0.5, 0.5, 0.5, 0.6, 0.7, 0.6, 0.5, 0.6, 0.6, 0.7, 0.7, 0.8, 0.8};
   const double kD[] = {-2.0, -2.1, -2.2, -2.3, -2.4, -2.4, -2.1, -2.5, -2.3, -2.6, -2.8, -2.9, -3.0, -3.1, -3.2};

@@ -1,0 +1,116 @@
+#include "clients/bench/dataset_mode.h"
+
+#include <iostream>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_split.h"
+#include "atom/predictors.h"
+#include "clients/dataset/dataset_eval.h"
+#include "clients/dataset/pedestrian_data.h"
+
+namespace atom::bench {
+namespace {
+
+constexpr int kGameAgents = 4;  // the target person and its 3 nearest neighbours
+
+PredictorConfig RealDataConfig() {
+  PredictorConfig config;
+  config.atom.human_prior = {1.2, 0.8};
+  config.atom.prior_sd = {0.5, 0.4};
+  config.sf.default_preferred_speed = 0.0;  // standing people keep standing
+  return config;
+}
+
+}  // namespace
+
+int RunDatasetMode(const std::string& data_dir, const std::string& predictors_arg, const std::string& goals_arg,
+                   int max_windows, int jobs, const std::string& out_dir) {
+  std::vector<std::string> predictors;
+  for (absl::string_view p : absl::StrSplit(predictors_arg, ',', absl::SkipEmpty())) predictors.emplace_back(p);
+  std::vector<dataset::GoalSource> goals;
+  for (absl::string_view g : absl::StrSplit(goals_arg, ',', absl::SkipEmpty())) {
+    absl::StatusOr<dataset::GoalSource> goal = dataset::ParseGoalSource(std::string(g));
+    if (!goal.ok() || *goal == dataset::GoalSource::kNone) {
+      std::cerr << "atom-bench: --goals: '" << g << "' is not a goal source (heading, track_end)\n";
+      return 2;
+    }
+    goals.push_back(*goal);
+  }
+  const PredictorConfig config = RealDataConfig();
+  for (const std::string& p : predictors) {
+    SceneSpec probe;
+    probe.kinds = {AgentKind::kHuman};
+    probe.goals = {Vec2::Zero()};
+    probe.radii = {0.25};
+    if (absl::StatusOr<std::unique_ptr<Predictor>> ok = MakePredictor(p, probe, config); !ok.ok()) {
+      std::cerr << "atom-bench: --predictors: " << ok.status().message() << "\n";
+      return 2;
+    }
+  }
+
+  absl::StatusOr<std::vector<dataset::SceneWindows>> scenes = dataset::LoadEthUcyBenchmark(data_dir);
+  if (!scenes.ok()) {
+    std::cerr << "atom-bench: " << scenes.status().message() << "\n";
+    return 2;
+  }
+  std::cout << "ETH/UCY test sets (windows / person-samples), found vs the published protocol's:\n";
+  for (size_t i = 0; i < scenes->size(); ++i) {
+    const dataset::BenchmarkScene& expected = dataset::EthUcyBenchmark()[i];
+    const dataset::SceneWindows& s = (*scenes)[i];
+    std::cout << absl::StrFormat("  %-6s %5d / %6d   expected %5d / %6d  %s\n", s.name, s.windows.size(),
+                                 s.num_samples(), expected.expected_windows, expected.expected_samples,
+                                 static_cast<int>(s.windows.size()) == expected.expected_windows &&
+                                         s.num_samples() == expected.expected_samples
+                                     ? "ok"
+                                     : "MISMATCH");
+  }
+  if (max_windows > 0) std::cout << "  evaluating " << max_windows << " evenly spaced windows per scene (--max-windows)\n";
+  std::cout << "Goal `track_end` is an oracle (the person's last position in the file, where they leave the "
+               "scene), like the true goals the paper gave MemoNet; `heading` uses observed data only.\n";
+
+  std::vector<dataset::SceneMetrics> rows;
+  for (const std::string& p : predictors) {
+    const bool goal_driven = p != "cv";
+    const std::vector<dataset::GoalSource> sources = goal_driven ? goals : std::vector{dataset::GoalSource::kNone};
+    for (dataset::GoalSource goal : sources) {
+      dataset::EvalOptions options;
+      options.goal = goal;
+      options.predictor = p;
+      options.max_windows_per_scene = max_windows;
+      options.num_threads = jobs;
+      if (p == "atom" || p == "game_static") options.max_agents = kGameAgents;
+      std::string scene_name;
+      options.progress = [&](std::int64_t done, std::int64_t total) {
+        if (done == total || done % 500 == 0) {
+          std::cerr << absl::StrFormat("\r%s/%s: %lld/%lld samples", p, dataset::GoalSourceName(goal), done, total)
+                    << (done == total ? "\n" : "") << std::flush;
+        }
+      };
+      const dataset::PredictorFactory factory = [&](const SceneSpec& scene) { return MakePredictor(p, scene, config); };
+      absl::StatusOr<std::vector<dataset::SceneMetrics>> result = dataset::EvaluateWindows(*scenes, factory, options);
+      if (!result.ok()) {
+        std::cerr << "atom-bench: " << p << ": " << result.status().message() << "\n";
+        return 1;
+      }
+      rows.insert(rows.end(), result->begin(), result->end());
+    }
+  }
+
+  std::cout << absl::StrFormat("\n%-12s %-10s %-6s %8s %8s %8s %8s\n", "predictor", "goal", "scene", "windows",
+                               "samples", "ADE [m]", "FDE [m]");
+  for (const dataset::SceneMetrics& r : rows) {
+    std::cout << absl::StrFormat("%-12s %-10s %-6s %8d %8d %8.3f %8.3f\n", r.predictor, r.goal, r.scene, r.windows,
+                                 r.samples, r.ade, r.fde);
+  }
+  const std::string path = absl::StrCat(out_dir, "/dataset_metrics.csv");
+  if (absl::Status s = dataset::WriteDatasetMetricsCsv(path, rows); !s.ok()) {
+    std::cerr << "atom-bench: " << s.message() << "\n";
+    return 1;
+  }
+  std::cout << "wrote " << path << "\n";
+  return 0;
+}
+
+}  // namespace atom::bench

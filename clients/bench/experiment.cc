@@ -1,0 +1,153 @@
+#include "clients/bench/experiment.h"
+
+#include <atomic>
+#include <chrono>
+#include <memory>
+#include <mutex>
+#include <thread>
+
+#include "absl/strings/str_cat.h"
+#include "clients/bench/policies.h"
+#include "env/scenario_loader.h"
+
+namespace atom::bench {
+namespace {
+
+struct Job {
+  int scenario = 0;
+  std::string predictor;
+  std::uint64_t seed = 0;
+};
+
+absl::StatusOr<std::unique_ptr<Predictor>> MakeRunPredictor(const std::string& kind, const env::Env& env,
+                                                            const PredictorConfig& config, int horizon) {
+  if (kind == "none") return std::unique_ptr<Predictor>();
+  return MakePredictor(kind, env.MakeScene(horizon), config);
+}
+
+absl::StatusOr<RunResult> RunOne(const env::ScenarioSpec& scenario, const Job& job, const ExperimentConfig& config,
+                                 const std::function<void(const RunLabels&, const RoundResult&)>& on_round) {
+  const auto start = std::chrono::steady_clock::now();
+  absl::StatusOr<env::Env> env = env::Env::Create(scenario);
+  if (!env.ok()) return env.status();
+  absl::StatusOr<std::unique_ptr<Predictor>> predictor =
+      MakeRunPredictor(job.predictor, *env, PredictorConfigFor(scenario, config.predictor_config), config.horizon);
+  if (!predictor.ok()) return predictor.status();
+  absl::StatusOr<std::unique_ptr<RobotPolicy>> policy =
+      MakePolicy(config.planner, scenario.name, env->MakeScene(config.horizon));
+  if (!policy.ok()) return policy.status();
+
+  RunResult run;
+  run.spec = env->Spec();
+  run.labels = {run.spec.scenario, job.predictor, std::string((*policy)->Name()), job.seed};
+  const int rounds = config.rounds > 0 ? config.rounds : run.spec.num_rounds;
+  for (int r = 0; r < rounds; ++r) {
+    absl::StatusOr<RoundResult> result = RunRound(*env, r, RoundSeed(job.seed, r), predictor->get(), **policy);
+    if (!result.ok()) {
+      return absl::Status(result.status().code(), absl::StrCat(run.labels.scenario, " / ", job.predictor, " / seed ",
+                                                               job.seed, " round ", r + 1, ": ",
+                                                               result.status().message()));
+    }
+    run.rounds.push_back(*std::move(result));
+    on_round(run.labels, run.rounds.back());
+  }
+  run.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return run;
+}
+
+}  // namespace
+
+PredictorConfig PredictorConfigFor(const env::ScenarioSpec& scenario, const PredictorConfig& base) {
+  PredictorConfig config = base;
+  std::vector<BehaviourParams> priors;
+  for (const env::AgentSpec& a : scenario.agents) {
+    if (!a.belief_prior) return config;
+    priors.push_back({a.belief_prior->v_max, a.belief_prior->preferred_distance});
+  }
+  config.atom.priors = std::move(priors);
+  return config;
+}
+
+absl::StatusOr<std::vector<RunResult>> RunExperiment(const ExperimentConfig& config, const ProgressFn& progress) {
+  if (config.seeds < 1) return absl::InvalidArgumentError("--seeds must be >= 1");
+  if (config.jobs < 1) return absl::InvalidArgumentError("--jobs must be >= 1");
+  if (config.predictors.empty()) return absl::InvalidArgumentError("--predictors: none given");
+  for (const std::string& p : config.predictors) {
+    bool known = p == "none";
+    for (const std::string& k : PredictorKinds()) known |= p == k;
+    if (!known) {
+      return absl::InvalidArgumentError(absl::StrCat("--predictors: unknown predictor '", p,
+                                                     "' (atom, game_static, cv, sf, none)"));
+    }
+    if (p == "none" && config.planner != "go_to_goal") {
+      return absl::InvalidArgumentError("--predictors none: the planner plans on predictions; use --planner go_to_goal");
+    }
+  }
+  std::vector<env::ScenarioSpec> scenarios;
+  int rounds_total = 0;
+  for (const std::string& name : config.scenarios) {
+    absl::StatusOr<env::ScenarioSpec> s = env::LoadScenario(name);
+    if (!s.ok()) return s.status();
+    const int available = static_cast<int>(s->rounds.size());
+    if (config.rounds > available) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("--rounds ", config.rounds, ": scenario '", s->name, "' has only ", available, " rounds"));
+    }
+    rounds_total += (config.rounds > 0 ? config.rounds : available) * config.seeds *
+                    static_cast<int>(config.predictors.size());
+    scenarios.push_back(*std::move(s));
+  }
+  // A config error (unknown planner, bad priors) should surface before hours of running.
+  for (size_t s = 0; s < scenarios.size(); ++s) {
+    absl::StatusOr<env::Env> env = env::Env::Create(scenarios[s]);
+    if (!env.ok()) return env.status();
+    for (const std::string& p : config.predictors) {
+      absl::StatusOr<std::unique_ptr<Predictor>> predictor =
+          MakeRunPredictor(p, *env, PredictorConfigFor(scenarios[s], config.predictor_config), config.horizon);
+      if (!predictor.ok()) return predictor.status();
+    }
+    if (absl::StatusOr<std::unique_ptr<RobotPolicy>> policy =
+            MakePolicy(config.planner, scenarios[s].name, env->MakeScene(config.horizon));
+        !policy.ok()) {
+      return policy.status();
+    }
+  }
+
+  std::vector<Job> jobs;
+  for (size_t s = 0; s < scenarios.size(); ++s) {
+    for (const std::string& p : config.predictors) {
+      for (int k = 0; k < config.seeds; ++k) jobs.push_back({static_cast<int>(s), p, config.first_seed + k});
+    }
+  }
+  std::vector<absl::StatusOr<RunResult>> results(jobs.size(), absl::UnknownError("not run"));
+  std::mutex progress_mutex;
+  int rounds_done = 0;
+  auto on_round = [&](const RunLabels& labels, const RoundResult& round) {
+    std::lock_guard<std::mutex> lock(progress_mutex);
+    ++rounds_done;
+    if (progress) progress(labels, round, rounds_done, rounds_total);
+  };
+  std::atomic<size_t> next{0};
+  std::atomic<bool> failed{false};
+  auto worker = [&] {
+    for (size_t j; !failed && (j = next.fetch_add(1)) < jobs.size();) {
+      results[j] = RunOne(scenarios[jobs[j].scenario], jobs[j], config, on_round);
+      if (!results[j].ok()) failed = true;
+    }
+  };
+  const int threads = std::min<int>(config.jobs, static_cast<int>(jobs.size()));
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (std::thread& t : pool) t.join();
+
+  std::vector<RunResult> runs;
+  for (absl::StatusOr<RunResult>& r : results) {
+    if (!r.ok() && r.status().code() != absl::StatusCode::kUnknown) return r.status();
+    if (r.ok()) runs.push_back(*std::move(r));
+  }
+  if (runs.size() != jobs.size()) return absl::InternalError("a run did not finish");
+  return runs;
+}
+
+}  // namespace atom::bench

@@ -1,0 +1,37 @@
+#include "clients/bench/policies.h"
+
+#include "absl/strings/str_cat.h"
+
+namespace atom::bench {
+
+absl::StatusOr<Vec2> PlannerPolicy::Act(const env::EnvSpec& spec, const env::Observation& observation,
+                                        const Prediction* prediction) {
+  if (prediction == nullptr) {
+    return absl::FailedPreconditionError(absl::StrCat("planner '", std::string(planner_->Kind()),
+                                                      "' plans on predictions: choose a predictor"));
+  }
+  const env::AgentObservation& robot = observation.agents[spec.robot];
+  if (absl::Status s = FillPlanningProblem(scene_, *prediction, spec.robot, {robot.position, robot.velocity},
+                                           spec.robot_max_speed, &problem_);
+      !s.ok()) {
+    return s;
+  }
+  if (absl::Status s = planner_->PlanStepInto(problem_, &plan_); !s.ok()) return s;
+  return plan_.velocity;
+}
+
+absl::StatusOr<std::unique_ptr<RobotPolicy>> MakePolicy(std::string_view kind, std::string_view scenario,
+                                                        const SceneSpec& scene) {
+  if (kind == "go_to_goal") return std::unique_ptr<RobotPolicy>(std::make_unique<GoToGoalPolicy>());
+  if (kind == "sampling_mpc") {
+    absl::StatusOr<SamplingMpcParams> params = PaperMpcParams(scenario);
+    absl::StatusOr<std::unique_ptr<SamplingMpcPlanner>> planner =
+        SamplingMpcPlanner::Create(params.ok() ? *params : SamplingMpcParams{});
+    if (!planner.ok()) return planner.status();
+    return std::unique_ptr<RobotPolicy>(std::make_unique<PlannerPolicy>(*std::move(planner), scene));
+  }
+  return absl::InvalidArgumentError(
+      absl::StrCat("--planner: unknown planner '", std::string(kind), "' (available: sampling_mpc, go_to_goal)"));
+}
+
+}  // namespace atom::bench

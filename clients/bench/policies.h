@@ -1,0 +1,38 @@
+// Robot policies of atom-bench: the paper's sampling MPC on the predictor's output, and the
+// go-to-goal baseline (closed_loop.h).
+#pragma once
+
+#include <memory>
+#include <string>
+#include <string_view>
+
+#include "absl/status/statusor.h"
+#include "atom/planner.h"
+#include "atom/predictor.h"
+#include "clients/bench/closed_loop.h"
+
+namespace atom::bench {
+
+// Plans every step on the predicted humans (every non-robot agent of the prediction) with a
+// Planner; the robot's own entry of the prediction (the human-predicted robot) is ignored.
+class PlannerPolicy : public RobotPolicy {
+ public:
+  PlannerPolicy(std::unique_ptr<Planner> planner, SceneSpec scene) : planner_(std::move(planner)), scene_(std::move(scene)) {}
+  std::string_view Name() const override { return planner_->Kind(); }
+  absl::StatusOr<Vec2> Act(const env::EnvSpec& spec, const env::Observation& observation,
+                           const Prediction* prediction) override;
+  const Plan& last_plan() const { return plan_; }
+
+ private:
+  std::unique_ptr<Planner> planner_;
+  SceneSpec scene_;
+  PlanningProblem problem_;
+  Plan plan_;
+};
+
+// "go_to_goal" (no predictor needed) or "sampling_mpc" (SamplingMpcPlanner with the paper's parameters
+// for a built-in scenario name, the library defaults otherwise).
+absl::StatusOr<std::unique_ptr<RobotPolicy>> MakePolicy(std::string_view kind, std::string_view scenario,
+                                                        const SceneSpec& scene);
+
+}  // namespace atom::bench
