@@ -58,13 +58,19 @@ absl::Status AtomPredictor::Initialize() {
   game.dt = scene_.dt;
   game.horizon = scene_.horizon;
   game.costs = params_.costs;
-  const int workers = params_.adapt ? params_.threads : 1;
+  absl::StatusOr<std::unique_ptr<IlqGameSolver>> solver = IlqGameSolver::Create(game, params_.solver);
+  if (!solver.ok()) return solver.status();
+  predictor_solver_ = *std::move(solver);
+  IlqSolverParams sigma = params_.solver;
+  sigma.tolerance = params_.sigma_tolerance;
+  sigma.max_iterations = params_.sigma_max_iterations;
+  const int workers = params_.adapt ? params_.threads : 0;
   for (int w = 0; w < workers; ++w) {
-    absl::StatusOr<std::unique_ptr<IlqGameSolver>> solver = IlqGameSolver::Create(game, params_.solver);
-    if (!solver.ok()) return solver.status();
-    solvers_.push_back(*std::move(solver));
+    absl::StatusOr<std::unique_ptr<IlqGameSolver>> s = IlqGameSolver::Create(game, sigma);
+    if (!s.ok()) return s.status();
+    sigma_solvers_.push_back(*std::move(s));
   }
-  pool_ = std::make_unique<ThreadPool>(workers);
+  pool_ = std::make_unique<ThreadPool>(std::max(workers, 1));
 
   const int L = 2 * N;
   Eigen::VectorXd prior(L), lower(L), upper(L), p0(L), q(L);
@@ -138,7 +144,7 @@ absl::Status AtomPredictor::UpdateBelief(const JointObservation& obs, int* uncon
       sigma_measurements_.col(0) = previous_measurement_;
       return;
     }
-    IlqGameSolver& solver = *solvers_[worker];
+    IlqGameSolver& solver = *sigma_solvers_[worker];
     const GameSolution& s = solver.Solve(previous_state_, sigmas.col(j), previous_controls_);
     failed[j] = s.converged() ? 0 : 1;
     MeasurementOf(solver, s, sigma_measurements_.col(j));
@@ -155,7 +161,7 @@ absl::Status AtomPredictor::UpdateBelief(const JointObservation& obs, int* uncon
 absl::StatusOr<Prediction> AtomPredictor::Observe(const JointObservation& obs) {
   const Clock::time_point start = Clock::now();
   if (absl::Status s = ValidateObservation(scene_, obs); !s.ok()) return s;
-  IlqGameSolver& solver = *solvers_[0];
+  IlqGameSolver& solver = *predictor_solver_;
   int unconverged = 0;
   std::string belief_error;
   if (has_previous_ && params_.adapt) {

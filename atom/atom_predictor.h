@@ -46,7 +46,11 @@ struct AtomPredictorParams {
   DynamicsKind dynamics = DynamicsKind::kSingleIntegrator;
   NashKind nash = NashKind::kOpenLoop;
   GameCostParams costs;
-  IlqSolverParams solver;
+  IlqSolverParams solver;  // the prediction's solve
+  // The sigma-point solves of the update only feed a measurement compared under noise R
+  // (σ_p = 0.1 m): 1 mm is plenty, and a budget bounds the cost of the rare limit cycle.
+  double sigma_tolerance = 1e-3;
+  int sigma_max_iterations = 50;
 
   // Prior θ: per agent if `priors` is non-empty (one entry per agent), else by kind.
   BehaviourParams human_prior = {0.8, 2.0};
@@ -88,7 +92,8 @@ class AtomPredictor final : public Predictor {
   SceneSpec scene_;
   AtomPredictorParams params_;
   std::unique_ptr<ThreadPool> pool_;
-  std::vector<std::unique_ptr<IlqGameSolver>> solvers_;  // one per worker; [0] also predicts
+  std::unique_ptr<IlqGameSolver> predictor_solver_;
+  std::vector<std::unique_ptr<IlqGameSolver>> sigma_solvers_;  // one per worker
   std::unique_ptr<UnscentedKalmanFilter> filter_;
   Eigen::MatrixXd P0_, Q_, R_;
 

@@ -1,0 +1,127 @@
+// The game solver and the AToM predictor (release build, one core unless stated):
+//   BM_GameSolve/exchange, /corridor   a warm-started solve: the paper's game one step after a
+//                                      cold solve, from the shifted previous equilibrium
+//   BM_GameSolve/agents:N              N agents swapping places across a circle (N = 2..8)
+//   BM_AtomObserve/exchange, /corridor one Observe: UKF update (2L+1 sigma-point solves) and the
+//                                      prediction, cycling through a recorded round
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <memory>
+#include <vector>
+
+#include "atom/atom_predictor.h"
+#include "atom/ilq_game_solver.h"
+#include "clients/bench/closed_loop.h"
+#include "clients/bench/experiment.h"
+#include "env/env.h"
+#include "env/scenario_loader.h"
+
+namespace atom {
+namespace {
+
+GameSpec SceneGame(const SceneSpec& scene) {
+  GameSpec game;
+  game.dynamics.assign(scene.num_agents(), DynamicsKind::kSingleIntegrator);
+  game.goals = scene.goals;
+  game.radii = scene.radii;
+  game.obstacles = scene.obstacles;
+  game.dt = scene.dt;
+  game.horizon = scene.horizon;
+  return game;
+}
+
+// A warm solve of `game` from `agents`: cold solve, advance one knot along the equilibrium, then
+// time re-solving from there with the shifted controls.
+void RunWarmSolve(benchmark::State& state, const GameSpec& game, const std::vector<AgentState>& agents,
+                  const Eigen::VectorXd& theta) {
+  auto solver = IlqGameSolver::Create(game, {}).value();
+  Eigen::VectorXd x0;
+  Eigen::MatrixXd u0;
+  solver->JointState(agents, &x0);
+  solver->ColdStartControls(agents, &u0);
+  const GameSolution& cold = solver->Solve(x0, theta, u0);
+  const Eigen::VectorXd x1 = cold.states.col(1);
+  Eigen::MatrixXd warm;
+  solver->ShiftedControls(cold.controls, 1, &warm);
+  int iterations = 0, converged = 0;
+  for (auto _ : state) {
+    const GameSolution& s = solver->Solve(x1, theta, warm);
+    iterations += s.iterations;
+    converged += s.converged();
+    benchmark::DoNotOptimize(s.states.data());
+  }
+  state.counters["iterations"] = benchmark::Counter(iterations, benchmark::Counter::kAvgIterations);
+  state.counters["converged"] = benchmark::Counter(converged, benchmark::Counter::kAvgIterations);
+}
+
+void BM_GameSolveScenario(benchmark::State& state, const char* name) {
+  const env::ScenarioSpec scenario = env::LoadScenario(name).value();
+  const SceneSpec scene = env::MakeSceneSpec(scenario, 10);
+  std::vector<AgentState> agents;
+  Eigen::VectorXd theta(2 * scene.num_agents());
+  for (size_t i = 0; i < scenario.agents.size(); ++i) {
+    const env::AgentSpec& a = scenario.agents[i];
+    const Vec2 toward = (a.goal - a.start).normalized() * 0.8;
+    agents.push_back({a.start, a.kind == AgentKind::kRobot ? a.initial_velocity : toward});
+    theta.segment<2>(2 * i) << a.belief_prior->v_max, a.belief_prior->preferred_distance;
+  }
+  RunWarmSolve(state, SceneGame(scene), agents, theta);
+}
+BENCHMARK_CAPTURE(BM_GameSolveScenario, exchange, "exchange")->Name("BM_GameSolve/exchange")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_GameSolveScenario, corridor, "corridor")->Name("BM_GameSolve/corridor")->Unit(benchmark::kMicrosecond);
+
+void BM_GameSolveAgents(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  SceneSpec scene;
+  std::vector<AgentState> agents;
+  Eigen::VectorXd theta(2 * n);
+  for (int i = 0; i < n; ++i) {
+    const double a = 2.0 * M_PI * i / n;
+    const Vec2 p(5.0 * std::cos(a), 5.0 * std::sin(a));
+    scene.kinds.push_back(i == 0 ? AgentKind::kRobot : AgentKind::kHuman);
+    scene.goals.push_back(-p);
+    scene.radii.push_back(0.25);
+    agents.push_back({p, -0.8 * p.normalized()});
+    theta.segment<2>(2 * i) << 0.8, 1.0;
+  }
+  RunWarmSolve(state, SceneGame(scene), agents, theta);
+}
+BENCHMARK(BM_GameSolveAgents)->Name("BM_GameSolve/agents")->ArgName("agents")->DenseRange(2, 8, 2)->Unit(benchmark::kMicrosecond);
+
+// One recorded round of a scenario (go-to-goal robot): the observations AToM will see.
+std::vector<JointObservation> RecordedRound(const char* name, SceneSpec* scene) {
+  env::Env env = env::MakeEnv(name).value();
+  *scene = env.MakeScene(10);
+  bench::GoToGoalPolicy policy;
+  const bench::RoundResult round = bench::RunRound(env, 0, 0, nullptr, policy).value();
+  std::vector<JointObservation> out;
+  for (const env::Observation& o : round.observations) {
+    JointObservation j{o.time, {}};
+    for (const env::AgentObservation& a : o.agents) j.agents.push_back({a.position, a.velocity});
+    out.push_back(std::move(j));
+  }
+  return out;
+}
+
+void BM_AtomObserve(benchmark::State& state, const char* name) {
+  SceneSpec scene;
+  const std::vector<JointObservation> round = RecordedRound(name, &scene);
+  const env::ScenarioSpec scenario = env::LoadScenario(name).value();
+  AtomPredictorParams params = bench::PredictorConfigFor(scenario, {}).atom;
+  params.threads = static_cast<int>(state.range(0));
+  auto predictor = AtomPredictor::Create(scene, params).value();
+  size_t k = 0;
+  for (auto _ : state) {
+    if (k == round.size()) {
+      k = 0;
+      predictor->BeginRound();
+    }
+    benchmark::DoNotOptimize(predictor->Observe(round[k++]));
+  }
+}
+BENCHMARK_CAPTURE(BM_AtomObserve, exchange, "exchange")->Name("BM_AtomObserve/exchange")->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_AtomObserve, corridor, "corridor")->Name("BM_AtomObserve/corridor")->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
+
+}  // namespace
+}  // namespace atom
