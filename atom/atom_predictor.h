@@ -44,9 +44,8 @@ struct BehaviourParams {
 
 struct AtomPredictorParams {
   DynamicsKind dynamics = DynamicsKind::kSingleIntegrator;
-  NashKind nash = NashKind::kOpenLoop;
   GameCostParams costs;
-  IlqSolverParams solver;  // the prediction's solve
+  IlqSolverParams solver;  // the prediction's solve; solver.nash picks the equilibrium (open-loop default)
   // The sigma-point solves of the update only feed a measurement compared under noise R
   // (σ_p = 0.1 m): 1 mm is plenty, and a budget bounds the cost of the rare limit cycle.
   double sigma_tolerance = 1e-3;

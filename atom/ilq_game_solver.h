@@ -61,7 +61,7 @@ enum class SolveStatus : std::uint8_t {
 std::string_view SolveStatusName(SolveStatus status);
 
 struct IlqSolverParams {
-  NashKind nash = NashKind::kFeedback;
+  NashKind nash = NashKind::kOpenLoop;  // the paper's; kFeedback is the authors' code
   int max_iterations = 200;
   double max_time_s = 0.0;     // wall-time budget per Solve; 0 = none
   double tolerance = 1e-4;         // converged when the full step moves no state entry by more (m, m/s)

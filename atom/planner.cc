@@ -211,6 +211,7 @@ absl::Status ValidateSamplingMpcParams(const SamplingMpcParams& p) {
           absl::StrCat("params.speed_fractions[", s, "] = ", f, ", need (0, 1] (stop is always a candidate)"));
     }
   }
+  if (p.turn_after < 0) return absl::InvalidArgumentError("params.turn_after must be >= 0");
   if (p.rollout_steps < 1 || p.rollout_steps > kMaxRolloutSteps) {
     return absl::InvalidArgumentError(
         absl::StrCat("params.rollout_steps: ", p.rollout_steps, ", need 1..", kMaxRolloutSteps));
@@ -266,12 +267,16 @@ SamplingMpcPlanner::SamplingMpcPlanner(const SamplingMpcParams& params) : params
     sin_offsets_[h] = h == 0 ? 0.0 : std::sin(a);
   }
   const int num_speeds = static_cast<int>(params_.speed_fractions.size());
-  candidates_.resize(1 + num_speeds * num_headings);
-  for (int s = 0; s < num_speeds; ++s) {
-    for (int h = 0; h < num_headings; ++h) {
-      CandidateResult& c = candidates_[1 + s * num_headings + h];
-      c.heading_index = h;
-      c.speed_index = s;
+  const int families = params_.turn_after > 0 ? 2 : 1;
+  candidates_.resize(1 + families * num_speeds * num_headings);
+  for (int f = 0; f < families; ++f) {
+    for (int s = 0; s < num_speeds; ++s) {
+      for (int h = 0; h < num_headings; ++h) {
+        CandidateResult& c = candidates_[1 + (f * num_speeds + s) * num_headings + h];
+        c.heading_index = h;
+        c.speed_index = s;
+        c.turns = f == 1;
+      }
     }
   }
   rollout_.resize(params_.rollout_steps + 1);
@@ -283,12 +288,16 @@ absl::StatusOr<Plan> SamplingMpcPlanner::PlanStep(const PlanningProblem& problem
   return plan;
 }
 
-void SamplingMpcPlanner::Rollout(const PlanningProblem& problem, const Vec2& dir, double speed) {
+void SamplingMpcPlanner::Rollout(const PlanningProblem& problem, const Vec2& dir, double speed, bool turns) {
   const Vec2& r0 = problem.robot.position;
   const double step = speed * problem.dt;
   rollout_[0] = r0;
-  for (int k = 1; k <= params_.rollout_steps; ++k) {
-    rollout_[k] = r0 + std::min(k * step, goal_distance_) * dir;
+  const int straight = turns ? std::min(params_.turn_after, params_.rollout_steps) : params_.rollout_steps;
+  for (int k = 1; k <= straight; ++k) rollout_[k] = r0 + std::min(k * step, goal_distance_) * dir;
+  for (int k = straight + 1; k <= params_.rollout_steps; ++k) {
+    const Vec2 to_goal = problem.goal - rollout_[k - 1];
+    const double d = to_goal.norm();
+    rollout_[k] = d > 0.0 ? Vec2(rollout_[k - 1] + (std::min(step, d) / d) * to_goal) : rollout_[k - 1];
   }
 }
 
@@ -490,8 +499,8 @@ absl::Status SamplingMpcPlanner::PlanStepInto(const PlanningProblem& problem, Pl
       dir = Vec2(e0.x() * ch - e0.y() * sh, e0.x() * sh + e0.y() * ch);
       speed = params_.speed_fractions[result.speed_index] * problem.max_speed;
     }
-    Rollout(problem, dir, speed);
-    result.velocity = (std::min(speed * problem.dt, goal_distance_) / problem.dt) * dir;
+    Rollout(problem, dir, speed, result.turns);
+    result.velocity = (rollout_[1] - rollout_[0]) / problem.dt;
     result.rejected_at_step = 0;
     result.rejected_by = -1;
     result.rejection = Check(problem, &result.rejected_at_step, &result.rejected_by);

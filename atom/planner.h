@@ -8,12 +8,14 @@
 // position now, and is compared with the humans knot by knot (r_k against h_{j,k}).
 //
 // Candidates (SamplingMpcPlanner). Index c = 0 is "stop"; c = 1 + s·H + h is heading h of
-// speed s, with H = num_headings, v_s = speed_fractions[s]·v_max (v_max = the problem's speed
+// speed s, with H = num_headings; with turn_after = J > 0, c = 1 + S·H + s·H + h is the same
+// heading and speed for J knots and then straight at the goal (S = number of speeds), v_s = speed_fractions[s]·v_max (v_max = the problem's speed
 // cap) and heading angle ψ_h = ψ_0 + 2π·h/H; ψ_0 = the direction to the goal (HeadingFrame
 // kGoal, so h = 0 is "straight at the goal") or 0 = world +x (kWorld, the authors' set).
 // Rollout, straight and at constant velocity, stopping once it has covered the distance to
 // the goal D_0 = ‖g − r_0‖ (so a rollout never plans to overshoot the goal):
-//   r_k = r_0 + min(k·v_s·dt, D_0)·e(ψ_h),   k = 0..K.
+//   r_k = r_0 + min(k·v_s·dt, D_0)·e(ψ_h),   k = 0..K
+// (turning candidates: that for k ≤ J, then r_k = r_{k−1} + min(v_s·dt, ‖g − r_{k−1}‖)·(g − r_{k−1})/‖·‖).
 // The command is (r_1 − r_0)/dt: its norm is ≤ v_s ≤ v_max (up to rounding, ~1e-16 relative).
 //
 // Hard checks (a candidate failing any of them is discarded):
@@ -169,6 +171,10 @@ struct SamplingMpcParams {
   HeadingFrame heading_frame = HeadingFrame::kGoal;
   std::vector<double> speed_fractions = {1.0, 0.75, 0.5, 0.25};  // of max_speed, each in (0, 1]
   int rollout_steps = 6;                                         // K knots after r_0 (the authors' 6 costed steps)
+  // Also roll out every heading × speed for only this many knots, then straight at the goal
+  // (0: straight rollouts only). A straight rollout cannot go round a human standing in a 2 m
+  // corridor and come back (measured: the robot stopped behind a waiting human for 17 s).
+  int turn_after = 2;
 
   double goal_weight = 1.8;
   double social_weight = 4.0;
@@ -218,6 +224,7 @@ enum class Rejection : std::uint8_t {
 struct CandidateResult {
   int heading_index = -1;  // -1 for stop
   int speed_index = -1;    // -1 for stop
+  bool turns = false;      // the heading for turn_after knots, then straight at the goal
   Vec2 velocity = Vec2::Zero();
   Rejection rejection = Rejection::kNone;
   int rejected_at_step = 0;  // k of the failing step (1..K); 0 if feasible
@@ -245,8 +252,9 @@ class SamplingMpcPlanner final : public Planner {
  private:
   explicit SamplingMpcPlanner(const SamplingMpcParams& params);
 
-  // Fills rollout_: r_k = r_0 + min(k·speed·dt, D_0)·dir.
-  void Rollout(const PlanningProblem& problem, const Vec2& dir, double speed);
+  // Fills rollout_: r_k = r_0 + min(k·speed·dt, D_0)·dir, for turn_after knots if `turns`,
+  // then at the same speed straight to the goal.
+  void Rollout(const PlanningProblem& problem, const Vec2& dir, double speed, bool turns = false);
   // Hard checks of rollout_; kNone if it passes (else *step, *human say where it failed).
   Rejection Check(const PlanningProblem& problem, int* step, int* human) const;
   PlanCost Cost(const PlanningProblem& problem) const;

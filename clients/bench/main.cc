@@ -49,6 +49,8 @@ struct Args {
   std::string out = "out/bench";
   bool plots = true;
   std::string plot_script = ATOM_PLOT_SCRIPT;
+  std::string dynamics = "single_integrator";
+  std::string nash = "open_loop";
   std::string dataset;
   std::string goals = "heading,track_end";
   int max_windows = 0;
@@ -93,6 +95,17 @@ int RunClosedLoop(const Args& args) {
   config.first_seed = args.seed;
   config.rounds = args.rounds;
   config.jobs = args.jobs;
+  absl::StatusOr<DynamicsKind> dynamics = ParseDynamicsKind(args.dynamics);
+  if (!dynamics.ok()) {
+    std::cerr << "atom-bench: --dynamics: " << dynamics.status().message() << "\n";
+    return 2;
+  }
+  config.predictor_config.atom.dynamics = *dynamics;
+  if (args.nash != "open_loop" && args.nash != "feedback") {
+    std::cerr << "atom-bench: --nash: '" << args.nash << "' (open_loop, feedback)\n";
+    return 2;
+  }
+  config.predictor_config.atom.solver.nash = args.nash == "feedback" ? NashKind::kFeedback : NashKind::kOpenLoop;
   Progress progress;
   absl::StatusOr<std::vector<RunResult>> runs = RunExperiment(
       config, [&](const RunLabels& l, const RoundResult& r, int done, int total) { progress.Update(l, r, done, total); });
@@ -155,6 +168,10 @@ int main(int argc, char** argv) {
   app.add_option("--rounds", args.rounds, "rounds per run from round 1 (default: all)")->check(CLI::NonNegativeNumber);
   app.add_option("--jobs", args.jobs, "runs (or dataset windows) in parallel")->check(CLI::Range(1, 64))->capture_default_str();
   app.add_option("--out", args.out, "output directory")->capture_default_str();
+  app.add_option("--dynamics", args.dynamics, "the game's dynamics (atom, game_static): single_integrator, "
+                 "double_integrator, unicycle")->capture_default_str();
+  app.add_option("--nash", args.nash, "the game's equilibrium (atom, game_static): open_loop, feedback")
+      ->capture_default_str();
   app.add_flag("!--no-plots", args.plots, "do not draw the PNG plots");
   app.add_option("--plot-script", args.plot_script, "the plotting script")->capture_default_str();
   app.add_option("--dataset", args.dataset, "evaluate predictors on an ETH/UCY folder instead of the closed loop");

@@ -95,9 +95,12 @@ Path2 CandidateRollout(const SamplingMpcParams& params, const PlanningProblem& p
   const double d0 = to_goal.norm();
   Vec2 dir = Vec2::Zero();
   double speed = 0.0;
+  const int per_family = static_cast<int>(params.speed_fractions.size()) * params.num_headings;
+  const bool turns = c > per_family;  // the second family: the heading for turn_after knots, then at the goal
   if (c > 0) {
-    const int h = (c - 1) % params.num_headings;
-    const int s = (c - 1) / params.num_headings;
+    const int i = (c - 1) % per_family;
+    const int h = i % params.num_headings;
+    const int s = i / params.num_headings;
     const double base =
         params.heading_frame == HeadingFrame::kGoal && d0 > 0 ? std::atan2(to_goal.y(), to_goal.x()) : 0.0;
     const double a = base + 2.0 * std::numbers::pi * h / params.num_headings;
@@ -105,7 +108,13 @@ Path2 CandidateRollout(const SamplingMpcParams& params, const PlanningProblem& p
     speed = params.speed_fractions[s] * problem.max_speed;
   }
   Path2 path(params.rollout_steps + 1);
-  for (int k = 0; k <= params.rollout_steps; ++k) path[k] = r0 + std::min(k * speed * problem.dt, d0) * dir;
+  const int straight = turns ? std::min(params.turn_after, params.rollout_steps) : params.rollout_steps;
+  for (int k = 0; k <= straight; ++k) path[k] = r0 + std::min(k * speed * problem.dt, d0) * dir;
+  for (int k = straight + 1; k <= params.rollout_steps; ++k) {
+    const Vec2 to = problem.goal - path[k - 1];
+    const double d = to.norm();
+    path[k] = d > 0 ? Vec2(path[k - 1] + std::min(speed * problem.dt, d) / d * to) : path[k - 1];
+  }
   return path;
 }
 
@@ -163,7 +172,7 @@ TEST(SamplingMpcPlannerTest, FreeSpaceGoesStraightToGoalAtFullSpeed) {
   EXPECT_EQ(plan.trajectory[0], Vec2(0, 0));
   // The rollout stops at the goal (5 m away) instead of overshooting.
   EXPECT_NEAR((plan.trajectory[6] - Vec2(3, 4)).norm(), 0.0, 1e-12);
-  EXPECT_EQ(plan.num_candidates, 1 + 4 * 49);
+  EXPECT_EQ(plan.num_candidates, 1 + 2 * 4 * 49);  // stop, then the straight and the turning families
   EXPECT_EQ(plan.num_feasible, plan.num_candidates);
 }
 
@@ -802,7 +811,7 @@ TEST(SamplingMpcPlannerTest, PaperParamsPerScenario) {
   EXPECT_EQ(door->num_headings, 99);
   EXPECT_EQ(door->wall_weight, 4.0);
   EXPECT_TRUE(door->check_current_positions);
-  EXPECT_EQ(MakePlanner(*door)->num_candidates(), 1 + 4 * 99);
+  EXPECT_EQ(MakePlanner(*door)->num_candidates(), 1 + 2 * 4 * 99);  // stop, straight and turning families
   EXPECT_EQ(PaperMpcParams("nowhere").status().code(), absl::StatusCode::kNotFound);
 }
 
@@ -997,6 +1006,33 @@ TEST(SamplingMpcPlannerTest, GoalProgressFollowsTheRouteThroughTheDoor) {
   const double d0 = route.At(problem.robot.position).distance;
   EXPECT_GT(d0 - route.At(plan.trajectory[1]).distance, 2.0 * (d0 - route.At(naive.trajectory[1]).distance))
       << "routing makes more than twice the progress along the way through the door";
+}
+
+// Behind a human standing in the paper's 2 m corridor, no straight rollout passes the human and
+// still makes progress without touching a wall; a candidate that sidesteps for two knots and
+// then heads for the goal does.
+TEST(SamplingMpcPlannerTest, SidestepsAHumanStandingInTheCorridor) {
+  PlanningProblem problem = FreeProblem(Vec2(2.29, 5.86), Vec2(2.5, 8.0));
+  problem.obstacles.polygons = {Rectangle(0, -1, 1, 9), Rectangle(3, -1, 4, 9)};
+  problem.humans = {CvHuman(Vec2(2.5, 6.6), Vec2(0, 0))};
+  auto planner = MakePlanner(PaperMpcParams("corridor").value());
+  const Plan plan = MustPlan(*planner, problem);
+  EXPECT_GT(plan.speed, 0.0);
+  EXPECT_LT(plan.velocity.x(), 0.0) << "passes on the free (left) side";
+  int best = -1;
+  for (int c = 0; c < planner->num_candidates(); ++c) {
+    if (planner->candidates()[c].feasible() &&
+        (best < 0 || planner->candidates()[c].cost.total() < planner->candidates()[best].cost.total())) {
+      best = c;
+    }
+  }
+  EXPECT_TRUE(planner->candidates()[best].turns);
+  SamplingMpcParams straight = PaperMpcParams("corridor").value();
+  straight.turn_after = 0;
+  auto straight_only = MakePlanner(straight);
+  const Plan crawl = MustPlan(*straight_only, problem);
+  EXPECT_LT((plan.trajectory.back() - problem.goal).norm() + 1.0, (crawl.trajectory.back() - problem.goal).norm())
+      << "the sidestep plans to get past the human; straight rollouts only crawl";
 }
 
 }  // namespace
