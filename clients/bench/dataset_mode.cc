@@ -15,9 +15,9 @@ namespace {
 
 constexpr int kGameAgents = 4;  // the target person and its 3 nearest neighbours
 
-PredictorConfig RealDataConfig() {
+PredictorConfig RealDataConfig(const DatasetPrior& prior) {
   PredictorConfig config;
-  config.atom.human_prior = {1.2, 0.8};
+  config.atom.human_prior = {prior.v_max, prior.preferred_distance};
   config.atom.prior_sd = {0.5, 0.4};
   config.sf.default_preferred_speed = 0.0;  // standing people keep standing
   return config;
@@ -26,7 +26,7 @@ PredictorConfig RealDataConfig() {
 }  // namespace
 
 int RunDatasetMode(const std::string& data_dir, const std::string& predictors_arg, const std::string& goals_arg,
-                   int max_windows, int jobs, const std::string& out_dir) {
+                   int max_windows, int jobs, const DatasetPrior& prior, const std::string& out_dir) {
   std::vector<std::string> predictors;
   for (absl::string_view p : absl::StrSplit(predictors_arg, ',', absl::SkipEmpty())) predictors.emplace_back(p);
   std::vector<dataset::GoalSource> goals;
@@ -38,7 +38,7 @@ int RunDatasetMode(const std::string& data_dir, const std::string& predictors_ar
     }
     goals.push_back(*goal);
   }
-  const PredictorConfig config = RealDataConfig();
+  const PredictorConfig config = RealDataConfig(prior);
   for (const std::string& p : predictors) {
     SceneSpec probe;
     probe.kinds = {AgentKind::kHuman};

@@ -54,6 +54,7 @@ struct Args {
   std::string dataset;
   std::string goals = "heading,track_end";
   int max_windows = 0;
+  DatasetPrior prior;
 };
 
 std::vector<std::string> SplitList(const std::string& s) {
@@ -178,6 +179,10 @@ int main(int argc, char** argv) {
   app.add_option("--goals", args.goals, "--dataset: goal sources for atom/sf: heading, track_end")->capture_default_str();
   app.add_option("--max-windows", args.max_windows, "--dataset: evenly spaced windows per scene (0: all)")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--prior-vmax", args.prior.v_max, "--dataset: AToM prior speed limit of a pedestrian (m/s)")
+      ->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("--prior-distance", args.prior.preferred_distance, "--dataset: AToM prior preferred distance (m)")
+      ->check(CLI::NonNegativeNumber)->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -186,7 +191,7 @@ int main(int argc, char** argv) {
   if (!args.dataset.empty()) {
     const bool predictors_given = app.count("--predictors") > 0;
     return atom::bench::RunDatasetMode(args.dataset, predictors_given ? args.predictors : "cv,sf,atom", args.goals,
-                                       args.max_windows, args.jobs, args.out);
+                                       args.max_windows, args.jobs, args.prior, args.out);
   }
   return atom::bench::RunClosedLoop(args);
 }
