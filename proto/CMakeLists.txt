@@ -20,3 +20,25 @@ endfunction()
 
 # Scenario schema only (no gRPC): used by env/ and by the server's EnvService.
 atom_proto_library(atom_scenario_proto PROTOS atom/v1/scenario.proto)
+
+# The gRPC services (EnvService, PredictorService, PlannerService) and the standard
+# grpc.health.v1 protocol (client stubs for atom-health and the tests; the server side is
+# gRPC's built-in health service): message code plus gRPC stubs (*.grpc.pb.h/.cc).
+add_library(atom_services_proto STATIC
+  atom/v1/predictor.proto
+  atom/v1/env.proto
+  atom/v1/planner.proto
+  grpc/health/v1/health.proto)
+protobuf_generate(TARGET atom_services_proto LANGUAGE cpp
+  IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}
+  PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR})
+protobuf_generate(TARGET atom_services_proto LANGUAGE grpc
+  GENERATE_EXTENSIONS .grpc.pb.h .grpc.pb.cc
+  PLUGIN "protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin>"
+  IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}
+  PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR})
+target_include_directories(atom_services_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+target_link_libraries(atom_services_proto PUBLIC atom_scenario_proto protobuf::libprotobuf gRPC::grpc++)
+# The generated headers include scenario.pb.h: generate it first.
+add_dependencies(atom_services_proto atom_scenario_proto)
+set_target_properties(atom_services_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -1,1 +1,23 @@
 # server: gRPC adapters over env/ and atom/, sessions, limits, the atomd binary.
+# The conversions (no gRPC) and the services are separate translation units so that the
+# slow-to-compile gRPC code is split and rebuilt only when it changes.
+add_library(atom_server
+  atom_server.cc
+  convert_common.cc
+  env_convert.cc
+  env_service.cc
+  log.cc
+  planner_convert.cc
+  planner_service.cc
+  predictor_convert.cc
+  predictor_service.cc
+  service_core.cc
+  worker_pool.cc
+)
+target_include_directories(atom_server PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(atom_server
+  PUBLIC atom atom_env atom_services_proto gRPC::grpc++ absl::status absl::statusor absl::time
+  PRIVATE atom_warnings gRPC::grpc++_reflection nlohmann_json::nlohmann_json absl::strings absl::str_format)
+
+add_executable(atomd main.cc)
+target_link_libraries(atomd PRIVATE atom_server atom_warnings CLI11::CLI11 absl::strings)

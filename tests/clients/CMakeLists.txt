@@ -1,3 +1,19 @@
 # tests for clients/
 atom_add_test(dataset_test dataset_test.cc LIBS atom_dataset)
 atom_add_test(bench_test bench_test.cc LIBS atom_bench_lib)
+# The C++ client library against a real loopback server (in-process atomd on port 0).
+atom_add_test(env_client_test env_client_test.cc LIBS atom_server atom_client)
+atom_add_test(predictor_client_test predictor_client_test.cc LIBS atom_server atom_client)
+atom_add_test(planner_client_test planner_client_test.cc LIBS atom_server atom_client)
+atom_add_test(atom_client_errors_test atom_client_errors_test.cc LIBS atom_server atom_client)
+atom_add_test(closed_loop_client_test closed_loop_client_test.cc LIBS atom_server atom_client atom_bench_lib)
+# The Python client atom_gym (clients/python): pytest with Debian's /usr/bin/python3, one ctest
+# per test file, each against a real atomd the tests start on a free port. atomd and the stubs
+# (atom_python_stubs) are part of ALL.
+foreach(suite env spaces predictor planner errors registration)
+  add_test(NAME python_${suite}_test
+    COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider
+            ${PROJECT_SOURCE_DIR}/clients/python/tests/test_${suite}.py)
+  set_tests_properties(python_${suite}_test PROPERTIES TIMEOUT 300 ENVIRONMENT
+    "ATOM_GYM_ATOMD=$<TARGET_FILE:atomd>;ATOM_GYM_PROTO_DIR=${ATOM_PYTHON_STUB_DIR};PYTHONPATH=${PROJECT_SOURCE_DIR}/clients/python;PYTHONDONTWRITEBYTECODE=1")
+endforeach()

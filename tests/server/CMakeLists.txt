@@ -1,1 +1,17 @@
-# tests for server/
+# tests for server/: integration tests over a real loopback server on port 0 (in-process via
+# server/atom_server.h, and the real atomd binary as a subprocess), plus the conversions.
+atom_add_test(server_rpc_test server_rpc_test.cc LIBS atom_server atom_client)
+atom_add_test(server_bad_input_test server_bad_input_test.cc LIBS atom_server atom_client)
+atom_add_test(server_concurrency_test server_concurrency_test.cc LIBS atom_server atom_client)
+atom_add_test(server_lifecycle_test server_lifecycle_test.cc LIBS atom_server atom_client)
+atom_add_test(server_security_test server_security_test.cc LIBS atom_server atom_client)
+atom_add_test(atomd_binary_test atomd_binary_test.cc LIBS atom_client)
+target_compile_definitions(atomd_binary_test PRIVATE
+  ATOMD_PATH="$<TARGET_FILE:atomd>" ATOM_HEALTH_PATH="$<TARGET_FILE:atom-health>")
+add_dependencies(atomd_binary_test atomd atom-health)
+atom_add_test(server_convert_test server_convert_test.cc LIBS atom_server atom_client)
+# deploy/: what can be checked without Docker or a cluster (Dockerfile vs ./run, runtime
+# libraries vs ldd, compose and Kubernetes manifests).
+add_test(NAME deploy_check
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/deploy_check.py --root ${PROJECT_SOURCE_DIR}
+          --binaries $<TARGET_FILE:atomd> $<TARGET_FILE:atom-health> $<TARGET_FILE:atom-bench>)

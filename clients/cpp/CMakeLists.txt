@@ -1,0 +1,16 @@
+# atom_client: the C++ client library of atomd (connection rules, EnvService / PredictorService /
+# PlannerService clients, RemoteEnv, RemotePredictor, RemotePlanner), and the atom-health probe.
+add_library(atom_client
+  client_convert.cc
+  connection.cc
+  env_client.cc
+  planner_client.cc
+  predictor_client.cc
+)
+target_include_directories(atom_client PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(atom_client
+  PUBLIC atom atom_env atom_services_proto gRPC::grpc++ absl::status absl::statusor absl::time absl::strings
+  PRIVATE atom_warnings absl::str_format)
+
+add_executable(atom-health atom_health_main.cc)
+target_link_libraries(atom-health PRIVATE atom_client atom_warnings CLI11::CLI11)

@@ -1,0 +1,90 @@
+// The server boundary: proto messages (proto/atom/v1/*.proto) ↔ the plain C++ structs of
+// env/ and atom/. Requests are validated here, field by field, before anything reaches the
+// algorithms: errors are InvalidArgument("<field path>: <reason>") with the proto field path
+// as the client wrote it ("scene.agents[2].goal.x: not finite (nan)"), NotFound for unknown
+// names, ResourceExhausted for the server's size limits. Responses are filled exactly: every
+// double is copied bit for bit, so a client sees what the in-process library computed.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "atom/planner.h"
+#include "atom/predictor.h"
+#include "atom/predictors.h"
+#include "atom/v1/env.pb.h"
+#include "atom/v1/planner.pb.h"
+#include "atom/v1/predictor.pb.h"
+#include "env/env.h"
+#include "env/scenario.h"
+
+namespace atom::server {
+
+// Limits the conversions enforce (from the server's flags).
+struct ConvertLimits {
+  std::int64_t max_scenario_bytes = 256 << 10;
+  int max_predictor_threads = 4;
+  int max_label_bytes = 128;
+};
+
+// Obstacles of a scene or plan: at most this many corners in total (polygon vertices + 4 per
+// segment): the predictor's shortest-path field is quadratic-times-linear in them.
+inline constexpr int kMaxObstacleCorners = 256;
+inline constexpr int kMaxPolygonVertices = 64;
+// Knots of a planner's predicted human path.
+inline constexpr int kMaxPathKnots = kMaxHorizon + 1;
+// Humans of a planning problem.
+inline constexpr int kMaxPlanHumans = 64;
+
+// --- generic -------------------------------------------------------------------------------
+
+// InvalidArgument naming the first float/double field (at any depth) that is NaN or ±Inf.
+absl::Status CheckFinite(const google::protobuf::Message& message);
+// InvalidArgument if a free-text label is too long.
+absl::Status CheckLabel(std::string_view field, const std::string& label, const ConvertLimits& limits);
+
+// --- shared value types ---------------------------------------------------------------------
+
+absl::StatusOr<ObstacleMap> ObstaclesFromProto(const v1::Obstacles& proto, std::string_view field);
+void ObstaclesToProto(const ObstacleMap& map, v1::Obstacles* proto);
+
+// --- EnvService -----------------------------------------------------------------------------
+
+// The scenario of a CreateEnv request: a built-in name (NotFound otherwise; no file is ever
+// read), an inline text (with line:column errors) or an inline message. ResourceExhausted if
+// the inline scenario exceeds limits.max_scenario_bytes; InvalidArgument for > kMaxAgents agents.
+absl::StatusOr<env::ScenarioSpec> ScenarioFromRequest(const v1::CreateEnvRequest& request, const ConvertLimits& limits);
+void EnvSpecToProto(const env::EnvSpec& spec, const env::ScenarioSpec& scenario, v1::EnvSpec* proto);
+absl::StatusOr<env::ResetOptions> ResetOptionsFromProto(const v1::ResetRequest& request);
+// Exactly 2 finite values.
+absl::Status CheckAction(const v1::StepRequest& request);
+void ObservationToProto(const env::Observation& observation, v1::Observation* proto);
+void ResetInfoToProto(const env::ResetInfo& info, v1::ResetInfo* proto);
+void StepInfoToProto(const env::StepInfo& info, v1::StepInfo* proto);
+
+// --- PredictorService -----------------------------------------------------------------------
+
+absl::StatusOr<SceneSpec> SceneFromProto(const v1::Scene& proto, std::string_view field = "scene");
+void SceneToProto(const SceneSpec& scene, v1::Scene* proto);
+// The library defaults with the request's fields applied; InvalidArgument naming the field.
+absl::StatusOr<PredictorConfig> PredictorConfigFromProto(const v1::PredictorConfig& proto, const SceneSpec& scene,
+                                                         const ConvertLimits& limits);
+absl::StatusOr<JointObservation> JointObservationFromProto(const v1::JointObservation& proto, const SceneSpec& scene,
+                                                           std::string_view field = "observation");
+void PredictionToProto(const Prediction& prediction, const SceneSpec& scene, v1::Prediction* proto);
+// Rough upper bound of the memory one predictor session of this kind needs (bytes).
+std::int64_t EstimateSessionBytes(std::string_view kind, const SceneSpec& scene, const PredictorConfig& config);
+
+// --- PlannerService -------------------------------------------------------------------------
+
+absl::StatusOr<PlanningProblem> PlanningProblemFromProto(const v1::PlanRequest& request);
+// The preset's (or the library's) parameters with the request's fields applied.
+absl::StatusOr<SamplingMpcParams> PlannerParamsFromProto(const v1::PlanRequest& request);
+// Work of one plan: candidates × rollout steps × (humans + obstacle edges), for the budget.
+double PlanWork(const PlanningProblem& problem, const SamplingMpcParams& params);
+void PlanToProto(const Plan& plan, v1::PlanResponse* proto);
+
+}  // namespace atom::server

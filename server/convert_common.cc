@@ -1,0 +1,168 @@
+// Generic request checks and the obstacle conversion shared by the predictor and planner.
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "atom/geometry.h"
+#include "server/convert.h"
+
+namespace atom::server {
+namespace {
+
+using google::protobuf::FieldDescriptor;
+using google::protobuf::Message;
+using google::protobuf::Reflection;
+
+std::string Describe(double v) { return std::isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf"); }
+
+// Depth-first search for a non-finite float/double; on success *path holds the field path
+// from the innermost field outwards and *value the offending value.
+bool FindNonFinite(const Message& message, std::vector<std::string>* path, double* value) {
+  const Reflection* reflection = message.GetReflection();
+  std::vector<const FieldDescriptor*> fields;
+  reflection->ListFields(message, &fields);
+  for (const FieldDescriptor* f : fields) {
+    const std::string& name = f->name();
+    switch (f->cpp_type()) {
+      case FieldDescriptor::CPPTYPE_DOUBLE:
+      case FieldDescriptor::CPPTYPE_FLOAT: {
+        const bool is_double = f->cpp_type() == FieldDescriptor::CPPTYPE_DOUBLE;
+        if (f->is_repeated()) {
+          const int n = reflection->FieldSize(message, f);
+          for (int i = 0; i < n; ++i) {
+            const double v = is_double ? reflection->GetRepeatedDouble(message, f, i)
+                                       : reflection->GetRepeatedFloat(message, f, i);
+            if (!std::isfinite(v)) {
+              path->push_back(absl::StrCat(name, "[", i, "]"));
+              *value = v;
+              return true;
+            }
+          }
+        } else {
+          const double v = is_double ? reflection->GetDouble(message, f) : reflection->GetFloat(message, f);
+          if (!std::isfinite(v)) {
+            path->push_back(name);
+            *value = v;
+            return true;
+          }
+        }
+        break;
+      }
+      case FieldDescriptor::CPPTYPE_MESSAGE: {
+        if (f->is_repeated()) {
+          const int n = reflection->FieldSize(message, f);
+          for (int i = 0; i < n; ++i) {
+            if (FindNonFinite(reflection->GetRepeatedMessage(message, f, i), path, value)) {
+              path->push_back(absl::StrCat(name, "[", i, "]"));
+              return true;
+            }
+          }
+        } else if (FindNonFinite(reflection->GetMessage(message, f), path, value)) {
+          path->push_back(name);
+          return true;
+        }
+        break;
+      }
+      default:
+        break;
+    }
+  }
+  return false;
+}
+
+// Total turning of a polygon's boundary (radians): 2π for a simple convex CCW polygon, a
+// multiple of it for one that winds several times (a pentagram passes the local left-turn test).
+double TotalTurning(const Polygon& polygon) {
+  const auto& v = polygon.vertices;
+  const size_t n = v.size();
+  double total = 0.0;
+  for (size_t i = 0; i < n; ++i) {
+    const Vec2 e0 = v[(i + 1) % n] - v[i];
+    const Vec2 e1 = v[(i + 2) % n] - v[(i + 1) % n];
+    total += std::atan2(e0.x() * e1.y() - e0.y() * e1.x(), e0.dot(e1));
+  }
+  return total;
+}
+
+}  // namespace
+
+absl::Status CheckFinite(const Message& message) {
+  std::vector<std::string> path;
+  double value = 0.0;
+  if (!FindNonFinite(message, &path, &value)) return absl::OkStatus();
+  std::string field;
+  for (auto it = path.rbegin(); it != path.rend(); ++it) absl::StrAppend(&field, field.empty() ? "" : ".", *it);
+  return absl::InvalidArgumentError(absl::StrCat(field, ": not finite (", Describe(value), ")"));
+}
+
+absl::Status CheckLabel(std::string_view field, const std::string& label, const ConvertLimits& limits) {
+  if (static_cast<int>(label.size()) > limits.max_label_bytes) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(std::string(field), ": ", label.size(), " bytes, at most ", limits.max_label_bytes));
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<ObstacleMap> ObstaclesFromProto(const v1::Obstacles& proto, std::string_view field_view) {
+  const std::string field(field_view);
+  std::int64_t corners = 4 * static_cast<std::int64_t>(proto.segments_size());
+  for (const v1::Polygon& p : proto.polygons()) corners += p.vertices_size();
+  if (corners > kMaxObstacleCorners) {
+    return absl::InvalidArgumentError(absl::StrCat(field, ": ", corners,
+                                                   " corners (polygon vertices + 4 per segment), at most ",
+                                                   kMaxObstacleCorners));
+  }
+  ObstacleMap map;
+  map.polygons.reserve(proto.polygons_size());
+  for (int i = 0; i < proto.polygons_size(); ++i) {
+    const v1::Polygon& p = proto.polygons(i);
+    const std::string f = absl::StrCat(field, ".polygons[", i, "]");
+    if (p.vertices_size() < 3 || p.vertices_size() > kMaxPolygonVertices) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(f, ".vertices: ", p.vertices_size(), " vertices, need 3..", kMaxPolygonVertices));
+    }
+    Polygon polygon;
+    for (int k = 0; k < p.vertices_size(); ++k) {
+      const Vec2 v(p.vertices(k).x(), p.vertices(k).y());
+      if (!v.allFinite()) return absl::InvalidArgumentError(absl::StrCat(f, ".vertices[", k, "]: not finite"));
+      polygon.vertices.push_back(v);
+    }
+    if (!IsConvexCcw(polygon) || std::abs(TotalTurning(polygon) - 2.0 * M_PI) > 1e-6) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(f, ": not a convex polygon with counter-clockwise vertices"));
+    }
+    map.polygons.push_back(std::move(polygon));
+  }
+  map.segments.reserve(proto.segments_size());
+  for (int i = 0; i < proto.segments_size(); ++i) {
+    const v1::Segment& s = proto.segments(i);
+    Segment segment{Vec2(s.a().x(), s.a().y()), Vec2(s.b().x(), s.b().y())};
+    if (!segment.a.allFinite() || !segment.b.allFinite()) {
+      return absl::InvalidArgumentError(absl::StrCat(field, ".segments[", i, "]: not finite"));
+    }
+    map.segments.push_back(segment);
+  }
+  return map;
+}
+
+void ObstaclesToProto(const ObstacleMap& map, v1::Obstacles* proto) {
+  proto->Clear();
+  for (const Polygon& polygon : map.polygons) {
+    v1::Polygon* p = proto->add_polygons();
+    for (const Vec2& v : polygon.vertices) {
+      v1::Vec2* out = p->add_vertices();
+      out->set_x(v.x());
+      out->set_y(v.y());
+    }
+  }
+  for (const Segment& segment : map.segments) {
+    v1::Segment* s = proto->add_segments();
+    s->mutable_a()->set_x(segment.a.x());
+    s->mutable_a()->set_y(segment.a.y());
+    s->mutable_b()->set_x(segment.b.x());
+    s->mutable_b()->set_y(segment.b.y());
+  }
+}
+
+}  // namespace atom::server

@@ -1,0 +1,66 @@
+// EnvService (proto/atom/v1/env.proto): gym-style environments over gRPC.
+//
+// Lifecycle of an environment: CreateEnv (validated scenario → env::Env, registered under a
+// fresh id) → Reset/Step/StepStream (serialised per id) → CloseEnv, or reclaimed by the idle
+// reaper (Server), or dropped at shutdown. Each transition writes one JSON log line.
+// Threading: see server/service_core.h; every call's work runs on the worker pool.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "atom/v1/env.grpc.pb.h"
+#include "env/env.h"
+#include "server/registry.h"
+#include "server/service_core.h"
+
+namespace atom::server {
+
+class EnvServiceImpl final : public v1::EnvService::CallbackService {
+ public:
+  explicit EnvServiceImpl(ServerCore& core);
+
+  grpc::ServerUnaryReactor* ListScenarios(grpc::CallbackServerContext* context, const v1::ListScenariosRequest* request,
+                                          v1::ListScenariosResponse* response) override;
+  grpc::ServerUnaryReactor* CreateEnv(grpc::CallbackServerContext* context, const v1::CreateEnvRequest* request,
+                                      v1::CreateEnvResponse* response) override;
+  grpc::ServerUnaryReactor* Reset(grpc::CallbackServerContext* context, const v1::ResetRequest* request,
+                                  v1::ResetResponse* response) override;
+  grpc::ServerUnaryReactor* Step(grpc::CallbackServerContext* context, const v1::StepRequest* request,
+                                 v1::StepResponse* response) override;
+  grpc::ServerBidiReactor<v1::StepRequest, v1::StepResponse>* StepStream(grpc::CallbackServerContext* context) override;
+  grpc::ServerUnaryReactor* CloseEnv(grpc::CallbackServerContext* context, const v1::CloseEnvRequest* request,
+                                     v1::CloseEnvResponse* response) override;
+
+  int size() const { return envs_.size(); }
+  // Closes environments idle for at least timeout_ns (one env_reclaimed line each).
+  void ReclaimIdle(std::int64_t timeout_ns);
+  // Drops every environment (shutdown).
+  void CloseAll();
+
+ private:
+  struct EnvState {
+    env::Env env;
+    std::optional<std::uint64_t> first_seed;  // CreateEnv's seed, for the first Reset without one
+    bool reset_once = false;
+    std::uint64_t steps = 0;
+    bool cheap = false;  // steps may run inline on a reactor thread (server/service_core.h)
+  };
+
+  absl::Status DoCreate(const grpc::CallbackServerContext* context, const v1::CreateEnvRequest& request,
+                        v1::CreateEnvResponse* response);
+  // may_block as DoStep (a reset rebuilds the Box2D world: as cheap as a few steps).
+  std::optional<absl::Status> DoReset(const v1::ResetRequest& request, v1::ResetResponse* response, bool may_block);
+  // may_block = false: the reactor's fast path; nullopt if the step would wait for the env's
+  // lock or is not cheap (the call then goes to the pool with may_block = true).
+  std::optional<absl::Status> DoStep(const v1::StepRequest& request, v1::StepResponse* response, bool may_block);
+  absl::Status DoClose(const v1::CloseEnvRequest& request, v1::CloseEnvResponse* response);
+
+  ServerCore& core_;
+  Registry<EnvState> envs_;
+  v1::ListScenariosResponse scenarios_;  // built once
+};
+
+}  // namespace atom::server

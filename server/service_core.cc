@@ -1,0 +1,127 @@
+#include "server/service_core.h"
+
+#include <algorithm>
+#include <thread>
+
+namespace atom::server {
+namespace {
+
+int WorkerCount(const ServerOptions& options) {
+  if (options.workers > 0) return options.workers;
+  return std::max(2, static_cast<int>(std::thread::hardware_concurrency()));
+}
+
+bool ConstantTimeEquals(std::string_view a, std::string_view b) {
+  unsigned char diff = a.size() == b.size() ? 0 : 1;
+  const size_t n = std::min(a.size(), b.size());
+  for (size_t i = 0; i < n; ++i) diff |= static_cast<unsigned char>(a[i] ^ b[i]);
+  return diff == 0;
+}
+
+}  // namespace
+
+ServerCore::ServerCore(const ServerOptions& options_in)
+    : options(options_in), log(options_in.log_sink), pool(WorkerCount(options_in), options_in.max_queue) {
+  limits.max_scenario_bytes = options.max_scenario_bytes;
+  limits.max_predictor_threads = options.max_predictor_threads;
+}
+
+grpc::Status ToGrpc(const absl::Status& status) {
+  if (status.ok()) return grpc::Status::OK;
+  // absl and gRPC share the canonical code numbering.
+  return grpc::Status(static_cast<grpc::StatusCode>(status.code()), std::string(status.message()));
+}
+
+std::string_view StatusCodeName(absl::StatusCode code) {
+  switch (code) {
+    case absl::StatusCode::kOk: return "OK";
+    case absl::StatusCode::kCancelled: return "CANCELLED";
+    case absl::StatusCode::kUnknown: return "UNKNOWN";
+    case absl::StatusCode::kInvalidArgument: return "INVALID_ARGUMENT";
+    case absl::StatusCode::kDeadlineExceeded: return "DEADLINE_EXCEEDED";
+    case absl::StatusCode::kNotFound: return "NOT_FOUND";
+    case absl::StatusCode::kAlreadyExists: return "ALREADY_EXISTS";
+    case absl::StatusCode::kPermissionDenied: return "PERMISSION_DENIED";
+    case absl::StatusCode::kResourceExhausted: return "RESOURCE_EXHAUSTED";
+    case absl::StatusCode::kFailedPrecondition: return "FAILED_PRECONDITION";
+    case absl::StatusCode::kAborted: return "ABORTED";
+    case absl::StatusCode::kOutOfRange: return "OUT_OF_RANGE";
+    case absl::StatusCode::kUnimplemented: return "UNIMPLEMENTED";
+    case absl::StatusCode::kInternal: return "INTERNAL";
+    case absl::StatusCode::kUnavailable: return "UNAVAILABLE";
+    case absl::StatusCode::kDataLoss: return "DATA_LOSS";
+    case absl::StatusCode::kUnauthenticated: return "UNAUTHENTICATED";
+    default: return "UNKNOWN";
+  }
+}
+
+bool Authorized(const ServerCore& core, const grpc::CallbackServerContext* context) {
+  const std::string& token = core.options.auth_token;
+  if (token.empty()) return true;
+  const auto& metadata = context->client_metadata();
+  const auto range = metadata.equal_range("authorization");
+  bool ok = false;
+  for (auto it = range.first; it != range.second; ++it) {
+    const std::string_view value(it->second.data(), it->second.size());
+    constexpr std::string_view kBearer = "Bearer ";
+    if (value.size() > kBearer.size() && value.substr(0, kBearer.size()) == kBearer) {
+      ok |= ConstantTimeEquals(value.substr(kBearer.size()), token);
+    }
+  }
+  return ok;
+}
+
+absl::Status BusyStatus(const ServerCore& core) {
+  return absl::ResourceExhaustedError(absl::StrCat("server busy: ", core.pool.queued(), " requests queued for ",
+                                                   core.pool.threads(), " workers (--workers, --max-queue); retry later"));
+}
+
+void LogRpcError(ServerCore& core, std::string_view method, const grpc::CallbackServerContext* context,
+                 const absl::Status& status) {
+  core.log.Error("rpc_error", {{"method", std::string(method)},
+                               {"code", std::string(StatusCodeName(status.code()))},
+                               {"message", std::string(status.message())},
+                               {"peer", context->peer()}});
+}
+
+grpc::ServerUnaryReactor* RunUnary(ServerCore& core, grpc::CallbackServerContext* context, std::string_view method,
+                                   absl::AnyInvocable<absl::Status() &&> work, TryInline try_inline) {
+  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  if (!Authorized(core, context)) {
+    const absl::Status status =
+        absl::UnauthenticatedError("missing or wrong bearer token (metadata 'authorization: Bearer <token>')");
+    LogRpcError(core, method, context, status);
+    reactor->Finish(ToGrpc(status));
+    return reactor;
+  }
+  if (try_inline && !core.options.before_work_for_testing) {
+    if (std::optional<absl::Status> status = try_inline(); status.has_value()) {
+      if (!status->ok()) LogRpcError(core, method, context, *status);
+      reactor->Finish(ToGrpc(*status));
+      return reactor;
+    }
+  }
+  core.in_flight.fetch_add(1);
+  const bool queued =
+      core.pool.TrySubmit([&core, context, reactor, method = std::string(method), work = std::move(work)]() mutable {
+        absl::Status status;
+        if (context->IsCancelled()) {
+          status = absl::CancelledError("cancelled before it ran");
+        } else {
+          if (core.options.before_work_for_testing) core.options.before_work_for_testing(method);
+          status = std::move(work)();
+        }
+        core.in_flight.fetch_sub(1);
+        if (!status.ok()) LogRpcError(core, method, context, status);
+        reactor->Finish(ToGrpc(status));
+      });
+  if (!queued) {
+    core.in_flight.fetch_sub(1);
+    const absl::Status status = BusyStatus(core);
+    LogRpcError(core, method, context, status);
+    reactor->Finish(ToGrpc(status));
+  }
+  return reactor;
+}
+
+}  // namespace atom::server

@@ -1,0 +1,247 @@
+// The real atomd binary as a subprocess: port 0 (the chosen port printed on stdout), token
+// auth from a file, every service reachable, the atom-health probe, SIGTERM → graceful exit 0,
+// JSON log lines on stderr without the token; bad flags exit 2.
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "absl/strings/match.h"
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_split.h"
+#include "clients/cpp/env_client.h"
+#include "clients/cpp/planner_client.h"
+#include "clients/cpp/predictor_client.h"
+
+extern char** environ;
+
+namespace atom {
+namespace {
+
+namespace fs = std::filesystem;
+constexpr char kToken[] = "binary-test-token-93af";
+
+struct Child {
+  pid_t pid = -1;
+  int stdout_fd = -1;
+};
+
+// Starts `argv` with stdout piped to us (or into `stdout_path`) and stderr into `stderr_path`.
+Child Spawn(const std::vector<std::string>& args, const fs::path& stderr_path, const fs::path& stdout_path = {}) {
+  int out[2];
+  if (pipe(out) != 0) return {};
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  if (stdout_path.empty()) {
+    posix_spawn_file_actions_adddup2(&actions, out[1], STDOUT_FILENO);
+  } else {
+    posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, stdout_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  }
+  posix_spawn_file_actions_addclose(&actions, out[0]);
+  posix_spawn_file_actions_addclose(&actions, out[1]);
+  posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, stderr_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  std::vector<char*> argv;
+  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  Child child;
+  if (posix_spawn(&child.pid, argv[0], &actions, nullptr, argv.data(), environ) != 0) child.pid = -1;
+  posix_spawn_file_actions_destroy(&actions);
+  close(out[1]);
+  child.stdout_fd = out[0];
+  return child;
+}
+
+// One line of the child's stdout, waiting at most `timeout`.
+std::string ReadLine(int fd, std::chrono::milliseconds timeout) {
+  std::string line;
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    pollfd p{fd, POLLIN, 0};
+    if (poll(&p, 1, 50) <= 0) continue;
+    char c;
+    if (read(fd, &c, 1) != 1) break;
+    if (c == '\n') return line;
+    line.push_back(c);
+  }
+  return line;
+}
+
+// Exit code of the child, or -1 if it did not exit within `timeout` (then it is killed).
+int WaitExit(pid_t pid, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    int status = 0;
+    if (waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  kill(pid, SIGKILL);
+  waitpid(pid, nullptr, 0);
+  return -1;
+}
+
+int RunToExit(const std::vector<std::string>& args, const fs::path& stderr_path) {
+  Child child = Spawn(args, stderr_path, fs::path(stderr_path).replace_extension(".out"));
+  if (child.pid < 0) return -2;
+  close(child.stdout_fd);
+  return WaitExit(child.pid, std::chrono::seconds(20));
+}
+
+class AtomdBinaryTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    char pattern[] = "/tmp/atomd-test-XXXXXX";
+    dir_ = mkdtemp(pattern);
+    std::ofstream(dir_ / "token") << kToken << "\n";
+  }
+  void TearDown() override {
+    std::error_code ignored;
+    fs::remove_all(dir_, ignored);
+  }
+  std::string Stderr() const {
+    std::ifstream in(dir_ / "stderr");
+    std::stringstream text;
+    text << in.rdbuf();
+    return text.str();
+  }
+  fs::path dir_;
+};
+
+TEST_F(AtomdBinaryTest, ServesOnAChosenPortAndStopsGracefullyOnSigterm) {
+  Child child = Spawn({ATOMD_PATH, "--listen", "127.0.0.1:0", "--workers", "2", "--auth-token-file",
+                       (dir_ / "token").string(), "--shutdown-grace", "2"},
+                      dir_ / "stderr");
+  ASSERT_GT(child.pid, 0);
+  const std::string line = ReadLine(child.stdout_fd, std::chrono::seconds(20));
+  ASSERT_TRUE(absl::StartsWith(line, "atomd listening on 127.0.0.1:")) << line;
+  const std::string address = line.substr(std::string("atomd listening on ").size());
+  int port = 0;
+  ASSERT_TRUE(absl::SimpleAtoi(address.substr(address.rfind(':') + 1), &port));
+  EXPECT_GT(port, 0);
+
+  client::ClientOptions options;
+  options.address = address;
+  options.auth_token = kToken;
+  options.timeout = absl::Seconds(20);
+  auto connection = client::Connection::Create(options);
+  ASSERT_TRUE(connection.ok());
+  client::EnvClient envs(*connection);
+  absl::StatusOr<v1::ListScenariosResponse> scenarios = envs.ListScenarios();
+  ASSERT_TRUE(scenarios.ok()) << scenarios.status();
+  EXPECT_EQ(scenarios->scenarios_size(), 3);
+  // The three built-ins serve out of the box.
+  for (const char* name : {"exchange", "corridor", "doorway"}) {
+    auto env = client::RemoteEnv::Create(*connection, name);
+    ASSERT_TRUE(env.ok()) << env.status();
+    ASSERT_TRUE((*env)->Reset(0, {}).ok());
+    ASSERT_TRUE((*env)->Step(Vec2(0.1, 0.0)).ok());
+    auto predictor = client::RemotePredictor::Create(*connection, "cv", (*env)->MakeScene(5));
+    ASSERT_TRUE(predictor.ok()) << predictor.status();
+  }
+  client::PlannerClient planner(*connection);
+  PlanningProblem problem;
+  problem.goal = Vec2(1, 1);
+  problem.max_speed = 1.0;
+  EXPECT_TRUE(planner.Plan(problem).ok());
+  client::ClientOptions anonymous = options;
+  anonymous.auth_token.clear();
+  EXPECT_EQ(client::EnvClient(*client::Connection::Create(anonymous)).ListScenarios().status().code(),
+            absl::StatusCode::kUnauthenticated);
+
+  // The health probe binary: SERVING → 0.
+  EXPECT_EQ(RunToExit({ATOM_HEALTH_PATH, "--address", address}, dir_ / "health.err"), 0);
+  EXPECT_EQ(RunToExit({ATOM_HEALTH_PATH, "--address", address, "--service", "atom.v1.PredictorService"},
+                      dir_ / "health.err"),
+            0);
+
+  // An idle open stream must not hold up the shutdown beyond the grace.
+  auto streaming = client::RemoteEnv::Create(*connection, "exchange");
+  ASSERT_TRUE(streaming.ok());
+  ASSERT_TRUE((*streaming)->Reset(0, {}).ok());
+  ASSERT_TRUE((*streaming)->Step(Vec2(-1, 0)).ok());
+  (*streaming).reset();  // close it while the server is up (the destructor calls CloseEnv)
+  auto open_stream = client::RemoteEnv::Create(*connection, "exchange", {.stream = true, .close_on_destroy = false});
+  ASSERT_TRUE((*open_stream)->Reset(0, {}).ok());
+  ASSERT_TRUE((*open_stream)->Step(Vec2(-1, 0)).ok());
+
+  ASSERT_EQ(kill(child.pid, SIGTERM), 0);
+  EXPECT_EQ(WaitExit(child.pid, std::chrono::seconds(20)), 0);
+  close(child.stdout_fd);
+
+  const std::string log = Stderr();
+  EXPECT_FALSE(absl::StrContains(log, kToken));
+  std::vector<std::string> events;
+  for (absl::string_view l : absl::StrSplit(log, '\n', absl::SkipEmpty())) {
+    nlohmann::json j = nlohmann::json::parse(std::string(l), nullptr, false);
+    ASSERT_FALSE(j.is_discarded()) << l;  // every stderr line is one JSON object
+    events.push_back(j.value("event", ""));
+  }
+  ASSERT_FALSE(events.empty());
+  EXPECT_EQ(events.front(), "server_started");
+  EXPECT_EQ(events.back(), "server_stopped");
+  EXPECT_NE(std::find(events.begin(), events.end(), "env_created"), events.end());
+  EXPECT_NE(std::find(events.begin(), events.end(), "session_closed"), events.end());
+  EXPECT_NE(std::find(events.begin(), events.end(), "rpc_error"), events.end());  // the anonymous call
+
+  // Nothing listens now: the probe says so with exit 1.
+  EXPECT_EQ(RunToExit({ATOM_HEALTH_PATH, "--address", address, "--timeout", "0.5"}, dir_ / "health.err"), 1);
+}
+
+TEST_F(AtomdBinaryTest, SigintStopsItToo) {
+  Child child = Spawn({ATOMD_PATH, "--listen", "127.0.0.1:0"}, dir_ / "stderr");
+  ASSERT_GT(child.pid, 0);
+  ASSERT_TRUE(absl::StartsWith(ReadLine(child.stdout_fd, std::chrono::seconds(20)), "atomd listening on "));
+  ASSERT_EQ(kill(child.pid, SIGINT), 0);
+  EXPECT_EQ(WaitExit(child.pid, std::chrono::seconds(20)), 0);
+  close(child.stdout_fd);
+}
+
+TEST_F(AtomdBinaryTest, DefaultsAreTheLoopbackAddressAndTheDocumentedLimits) {
+  EXPECT_EQ(RunToExit({ATOMD_PATH, "--help"}, dir_ / "help.err"), 0);
+  std::ifstream in(dir_ / "help.out");
+  std::stringstream text;
+  text << in.rdbuf();
+  const std::string help = text.str();
+  EXPECT_TRUE(absl::StrContains(help, "127.0.0.1:50051")) << help;
+  for (const char* flag : {"--listen", "--workers", "--max-envs", "--max-sessions", "--idle-timeout",
+                           "--max-message-bytes", "--tls-cert", "--tls-key", "--tls-client-ca", "--auth-token-file"}) {
+    EXPECT_TRUE(absl::StrContains(help, flag)) << flag;
+  }
+}
+
+TEST_F(AtomdBinaryTest, BadFlagsExitWithTwo) {
+  EXPECT_EQ(RunToExit({ATOMD_PATH, "--workers", "-1"}, dir_ / "stderr"), 2);
+  EXPECT_EQ(RunToExit({ATOMD_PATH, "--tls-cert", "/nonexistent.pem", "--tls-key", "/nonexistent.key"}, dir_ / "stderr"), 2);
+  EXPECT_EQ(RunToExit({ATOMD_PATH, "--tls-key", (dir_ / "token").string()}, dir_ / "stderr"), 2);
+  std::ofstream(dir_ / "empty");
+  EXPECT_EQ(RunToExit({ATOMD_PATH, "--auth-token-file", (dir_ / "empty").string()}, dir_ / "stderr"), 2);
+  EXPECT_EQ(RunToExit({ATOMD_PATH, "--no-such-flag"}, dir_ / "stderr"), 2);
+}
+
+TEST_F(AtomdBinaryTest, AnAddressInUseExitsWithOne) {
+  Child first = Spawn({ATOMD_PATH, "--listen", "127.0.0.1:0"}, dir_ / "stderr");
+  const std::string line = ReadLine(first.stdout_fd, std::chrono::seconds(20));
+  ASSERT_TRUE(absl::StartsWith(line, "atomd listening on ")) << line;
+  const std::string address = line.substr(std::string("atomd listening on ").size());
+  EXPECT_EQ(RunToExit({ATOMD_PATH, "--listen", address}, dir_ / "second.err"), 1);
+  kill(first.pid, SIGTERM);
+  EXPECT_EQ(WaitExit(first.pid, std::chrono::seconds(20)), 0);
+  close(first.stdout_fd);
+}
+
+}  // namespace
+}  // namespace atom

@@ -1,0 +1,171 @@
+// The server boundary's conversions without gRPC: generic finiteness checks with field paths,
+// obstacles, and configurations that travel from the client library to the server unchanged
+// (client ToProto → server FromProto gives back exactly the caller's structs).
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "atom/geometry.h"
+#include "clients/cpp/client_convert.h"
+#include "server/convert.h"
+
+namespace atom {
+namespace {
+
+TEST(ServerConvertTest, CheckFiniteNamesNestedRepeatedFields) {
+  v1::PlanRequest request;
+  EXPECT_TRUE(server::CheckFinite(request).ok());
+  request.add_humans()->add_path_xy(1.0);
+  v1::PredictedHuman* h = request.add_humans();
+  h->add_path_xy(0.0);
+  h->add_path_xy(0.0);
+  h->add_path_xy(-INFINITY);
+  const absl::Status s = server::CheckFinite(request);
+  EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(s.message(), "humans[1].path_xy[2]: not finite (-inf)");
+  v1::ObserveRequest observe;
+  observe.mutable_observation()->add_agents();
+  observe.mutable_observation()->add_agents()->mutable_velocity()->set_y(std::nan(""));
+  EXPECT_EQ(server::CheckFinite(observe).message(), "observation.agents[1].velocity.y: not finite (nan)");
+  v1::Observation floats;
+  floats.add_flat(1.0f);
+  floats.add_flat(std::numeric_limits<float>::infinity());
+  EXPECT_EQ(server::CheckFinite(floats).message(), "flat[1]: not finite (inf)");
+}
+
+TEST(ServerConvertTest, AnEmptyConfigMeansTheLibraryDefaults) {
+  SceneSpec scene;
+  scene.kinds = {AgentKind::kHuman, AgentKind::kRobot};
+  scene.goals = {Vec2(1, 1), Vec2(2, 2)};
+  scene.radii = {0.25, 0.25};
+  absl::StatusOr<PredictorConfig> config = server::PredictorConfigFromProto(v1::PredictorConfig(), scene, {});
+  ASSERT_TRUE(config.ok()) << config.status();
+  v1::PredictorConfig from_server, from_defaults;
+  client::PredictorConfigToProto(*config, &from_server);
+  client::PredictorConfigToProto(PredictorConfig(), &from_defaults);
+  EXPECT_EQ(from_server.SerializeAsString(), from_defaults.SerializeAsString());
+}
+
+TEST(ServerConvertTest, EveryConfigFieldTravelsExactly) {
+  SceneSpec scene;
+  scene.kinds = {AgentKind::kHuman, AgentKind::kRobot, AgentKind::kHuman};
+  scene.goals = {Vec2(1, 1), Vec2(2, 2), Vec2(3, 3)};
+  scene.radii = {0.25, 0.3, 0.2};
+  PredictorConfig c;
+  c.atom.dynamics = DynamicsKind::kUnicycle;
+  c.atom.costs.weights = {11.0, 12.0, 13.0, 14.0, 15.0};
+  c.atom.costs.goal_shape = GoalCostShape::kQuadratic;
+  c.atom.costs.goal_epsilon = 0.3;
+  c.atom.costs.goal_time_weighted = false;
+  c.atom.costs.obstacle_margin = 0.2;
+  c.atom.costs.activation_smoothing = 0.0;
+  c.atom.costs.route_around_obstacles = false;
+  c.atom.costs.hessian = HessianMode::kExact;
+  c.atom.solver.nash = NashKind::kOpenLoop;
+  c.atom.solver.max_iterations = 17;
+  c.atom.solver.max_time_s = 0.5;
+  c.atom.solver.tolerance = 1e-5;
+  c.atom.solver.trust_region = 0.5;
+  c.atom.solver.min_trust_region = 1e-7;
+  c.atom.sigma_tolerance = 2e-3;
+  c.atom.sigma_max_iterations = 21;
+  c.atom.human_prior = {0.9, 1.9};
+  c.atom.robot_prior = {0.7, 1.7};
+  c.atom.priors = {{0.5, 1.0}, {0.6, 1.1}, {0.7, 1.2}};
+  c.atom.prior_sd = {0.31, 0.51};
+  c.atom.process_sd = {0.031, 0.051};
+  c.atom.position_noise_sd = 0.11;
+  c.atom.velocity_noise_sd = 0.21;
+  c.atom.theta_min = {0.06, 0.01};
+  c.atom.theta_max = {2.9, 5.9};
+  c.atom.ukf = {0.6, 2.1, 0.1};
+  c.atom.reset_covariance_each_step = true;
+  c.atom.threads = 3;
+  c.sf.model.v0 = 2.2;
+  c.sf.model.sigma = 0.31;
+  c.sf.model.lookahead_time = 0.41;
+  c.sf.model.tau = 0.51;
+  c.sf.model.field_of_view_deg = 190.0;
+  c.sf.model.out_of_view_factor = 0.4;
+  c.sf.model.max_speed_multiplier = 1.2;
+  c.sf.model.obstacle_u0 = 9.0;
+  c.sf.model.obstacle_r = 0.3;
+  c.sf.model.arrival_radius = 0.6;
+  c.sf.substeps = 7;
+  c.sf.preferred_speeds = {1.1, 0.0, 0.9};
+  c.sf.default_preferred_speed = 1.3;
+  c.sf.min_observed_speed = 0.2;
+  v1::PredictorConfig sent;
+  client::PredictorConfigToProto(c, &sent);
+  absl::StatusOr<PredictorConfig> received = server::PredictorConfigFromProto(sent, scene, {});
+  ASSERT_TRUE(received.ok()) << received.status();
+  v1::PredictorConfig again;
+  client::PredictorConfigToProto(*received, &again);
+  EXPECT_EQ(sent.SerializeAsString(), again.SerializeAsString());
+  EXPECT_EQ(received->atom.priors.size(), 3u);
+  EXPECT_EQ(received->atom.sigma_max_iterations, 21);
+  EXPECT_EQ(received->sf.preferred_speeds, c.sf.preferred_speeds);
+}
+
+TEST(ServerConvertTest, PlannerParamsTravelExactly) {
+  SamplingMpcParams p = *PaperMpcParams("doorway");
+  p.speed_fractions = {1.0, 0.3};
+  p.sigma_rear = 0.4;
+  p.turn_after = 3;
+  v1::PlanRequest request;
+  client::SamplingMpcParamsToProto(p, request.mutable_params());
+  absl::StatusOr<SamplingMpcParams> q = server::PlannerParamsFromProto(request);
+  ASSERT_TRUE(q.ok()) << q.status();
+  v1::SamplingMpcConfig a, b;
+  client::SamplingMpcParamsToProto(p, &a);
+  client::SamplingMpcParamsToProto(*q, &b);
+  EXPECT_EQ(a.SerializeAsString(), b.SerializeAsString());
+  // Without params, a preset is the paper's, and no preset is the library default.
+  v1::PlanRequest preset;
+  preset.set_preset("doorway");
+  client::SamplingMpcParamsToProto(*server::PlannerParamsFromProto(preset), &a);
+  client::SamplingMpcParamsToProto(*PaperMpcParams("doorway"), &b);
+  EXPECT_EQ(a.SerializeAsString(), b.SerializeAsString());
+  client::SamplingMpcParamsToProto(*server::PlannerParamsFromProto(v1::PlanRequest()), &a);
+  client::SamplingMpcParamsToProto(SamplingMpcParams(), &b);
+  EXPECT_EQ(a.SerializeAsString(), b.SerializeAsString());
+}
+
+TEST(ServerConvertTest, ObstaclesRoundTripAndBadOnesNameTheirIndex) {
+  ObstacleMap map;
+  map.polygons.push_back(Rectangle(0, 0, 1, 2));
+  map.segments.push_back({Vec2(3, 3), Vec2(4, 5)});
+  v1::Obstacles proto;
+  client::ObstaclesToProto(map, &proto);
+  absl::StatusOr<ObstacleMap> back = server::ObstaclesFromProto(proto, "obstacles");
+  ASSERT_TRUE(back.ok());
+  EXPECT_EQ(back->polygons[0].vertices, map.polygons[0].vertices);
+  EXPECT_EQ(back->segments[0].b, map.segments[0].b);
+  proto.mutable_polygons(0)->mutable_vertices()->SwapElements(0, 2);
+  proto.mutable_polygons(0)->mutable_vertices()->SwapElements(1, 3);
+  EXPECT_TRUE(server::ObstaclesFromProto(proto, "obstacles").ok());  // still CCW after a rotation by two
+  proto.mutable_polygons(0)->mutable_vertices()->SwapElements(0, 1);
+  EXPECT_EQ(server::ObstaclesFromProto(proto, "x.obstacles").status().message(),
+            "x.obstacles.polygons[0]: not a convex polygon with counter-clockwise vertices");
+  proto.mutable_polygons(0)->mutable_vertices()->RemoveLast();
+  proto.mutable_polygons(0)->mutable_vertices()->RemoveLast();
+  EXPECT_EQ(server::ObstaclesFromProto(proto, "o").status().message(),
+            "o.polygons[0].vertices: 2 vertices, need 3..64");
+}
+
+TEST(ServerConvertTest, SessionMemoryEstimatesGrowWithTheGame) {
+  SceneSpec small, big;
+  small.kinds = {AgentKind::kHuman, AgentKind::kRobot};
+  small.horizon = 10;
+  big.kinds.assign(16, AgentKind::kHuman);
+  big.horizon = 200;
+  const PredictorConfig config;
+  EXPECT_LT(server::EstimateSessionBytes("atom", small, config), 1 << 20);
+  EXPECT_GT(server::EstimateSessionBytes("atom", big, config), 100 << 20);
+  EXPECT_LT(server::EstimateSessionBytes("cv", big, config), 8 << 20);
+}
+
+}  // namespace
+}  // namespace atom

@@ -1,0 +1,123 @@
+// Test helpers: an in-process atomd on a loopback port chosen by the OS, with its log lines
+// captured, and client connections to it.
+#pragma once
+
+#include <chrono>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "absl/strings/match.h"
+#include "clients/cpp/connection.h"
+#include "grpc/health/v1/health.grpc.pb.h"
+#include "server/atom_server.h"
+
+namespace atom::testing {
+
+class LogCapture {
+ public:
+  server::LogSink Sink() {
+    return [this](std::string_view line) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      lines_.emplace_back(line);
+    };
+  }
+  std::vector<std::string> Lines() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return lines_;
+  }
+  // Parsed lines whose "event" is `event`.
+  std::vector<nlohmann::json> Events(std::string_view event) const {
+    std::vector<nlohmann::json> out;
+    for (const std::string& line : Lines()) {
+      nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
+      if (!j.is_discarded() && j.value("event", "") == event) out.push_back(std::move(j));
+    }
+    return out;
+  }
+  bool Contains(std::string_view text) const {
+    for (const std::string& line : Lines()) {
+      if (absl::StrContains(line, std::string(text))) return true;
+    }
+    return false;
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::vector<std::string> lines_;
+};
+
+inline server::ServerOptions TestServerOptions() {
+  server::ServerOptions options;
+  options.listen = "127.0.0.1:0";
+  options.workers = 2;
+  return options;
+}
+
+struct TestServer {
+  // Starts a server with `options` (listen/log sink overridden for the test).
+  static std::unique_ptr<TestServer> Start(server::ServerOptions options = TestServerOptions()) {
+    auto t = std::make_unique<TestServer>();
+    options.log_sink = t->log.Sink();
+    absl::StatusOr<std::unique_ptr<server::Server>> s = server::Server::Start(std::move(options));
+    EXPECT_TRUE(s.ok()) << s.status();
+    if (!s.ok()) return nullptr;
+    t->server = *std::move(s);
+    return t;
+  }
+
+  client::ClientOptions ClientOptions(absl::Duration timeout = absl::Seconds(60)) const {
+    client::ClientOptions options;
+    options.address = server->address();
+    options.timeout = timeout;
+    return options;
+  }
+  std::shared_ptr<client::Connection> Connect(absl::Duration timeout = absl::Seconds(60)) const {
+    absl::StatusOr<std::shared_ptr<client::Connection>> c = client::Connection::Create(ClientOptions(timeout));
+    EXPECT_TRUE(c.ok()) << c.status();
+    return c.ok() ? *c : nullptr;
+  }
+
+  LogCapture log;
+  std::unique_ptr<server::Server> server;
+};
+
+// grpc.health.v1.Health/Check of the whole server over `connection`.
+inline grpc::Status HealthCheck(const client::Connection& connection,
+                                grpc::health::v1::HealthCheckResponse::ServingStatus* status,
+                                const std::string& service = "") {
+  auto stub = grpc::health::v1::Health::NewStub(connection.channel());
+  auto context = connection.NewContext();
+  grpc::health::v1::HealthCheckRequest request;
+  request.set_service(service);
+  grpc::health::v1::HealthCheckResponse response;
+  grpc::Status s = stub->Check(context.get(), request, &response);
+  *status = response.status();
+  return s;
+}
+
+// The server answers health checks with SERVING.
+inline void ExpectServing(const client::Connection& connection) {
+  grpc::health::v1::HealthCheckResponse::ServingStatus status{};
+  grpc::Status s = HealthCheck(connection, &status);
+  EXPECT_TRUE(s.ok()) << s.error_message();
+  EXPECT_EQ(status, grpc::health::v1::HealthCheckResponse::SERVING);
+}
+
+// Polls `condition` until it holds or `timeout` passes.
+template <typename F>
+bool WaitFor(F condition, std::chrono::milliseconds timeout = std::chrono::milliseconds(5000)) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (condition()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return condition();
+}
+
+}  // namespace atom::testing
