@@ -25,24 +25,24 @@ absl::StatusOr<std::unique_ptr<Predictor>> MakeRunPredictor(const std::string& k
   return MakePredictor(kind, env.MakeScene(horizon), config);
 }
 
-absl::StatusOr<RunResult> RunOne(const env::ScenarioSpec& scenario, const Job& job, const ExperimentConfig& config,
+absl::StatusOr<RunResult> RunOne(const std::string& source, const env::ScenarioSpec& scenario, const Job& job,
+                                 const ExperimentConfig& config,
                                  const std::function<void(const RunLabels&, const RoundResult&)>& on_round) {
   const auto start = std::chrono::steady_clock::now();
-  absl::StatusOr<env::Env> env = env::Env::Create(scenario);
-  if (!env.ok()) return env.status();
-  absl::StatusOr<std::unique_ptr<Predictor>> predictor =
-      MakeRunPredictor(job.predictor, *env, PredictorConfigFor(scenario, config.predictor_config), config.horizon);
-  if (!predictor.ok()) return predictor.status();
-  absl::StatusOr<std::unique_ptr<RobotPolicy>> policy =
-      MakePolicy(config.planner, scenario.name, env->MakeScene(config.horizon));
-  if (!policy.ok()) return policy.status();
+  const RunPartsRequest request{source, &scenario, job.predictor,
+                                PredictorConfigFor(scenario, config.predictor_config), config.planner,
+                                config.horizon};
+  absl::StatusOr<RunParts> parts = config.make_parts ? config.make_parts(request) : LocalRunParts(request);
+  if (!parts.ok()) return parts.status();
+  env::EnvInterface& env = *parts->env;
+  RobotPolicy& policy = *parts->policy;
 
   RunResult run;
-  run.spec = env->Spec();
-  run.labels = {run.spec.scenario, job.predictor, std::string((*policy)->Name()), job.seed};
+  run.spec = env.Spec();
+  run.labels = {run.spec.scenario, job.predictor, std::string(policy.Name()), job.seed};
   const int rounds = config.rounds > 0 ? config.rounds : run.spec.num_rounds;
   for (int r = 0; r < rounds; ++r) {
-    absl::StatusOr<RoundResult> result = RunRound(*env, r, RoundSeed(job.seed, r), predictor->get(), **policy);
+    absl::StatusOr<RoundResult> result = RunRound(env, r, RoundSeed(job.seed, r), parts->predictor.get(), policy);
     if (!result.ok()) {
       return absl::Status(result.status().code(), absl::StrCat(run.labels.scenario, " / ", job.predictor, " / seed ",
                                                                job.seed, " round ", r + 1, ": ",
@@ -56,6 +56,22 @@ absl::StatusOr<RunResult> RunOne(const env::ScenarioSpec& scenario, const Job& j
 }
 
 }  // namespace
+
+absl::StatusOr<RunParts> LocalRunParts(const RunPartsRequest& request) {
+  absl::StatusOr<env::Env> env = env::Env::Create(*request.scenario);
+  if (!env.ok()) return env.status();
+  RunParts parts;
+  absl::StatusOr<std::unique_ptr<Predictor>> predictor =
+      MakeRunPredictor(request.predictor, *env, request.predictor_config, request.horizon);
+  if (!predictor.ok()) return predictor.status();
+  parts.predictor = *std::move(predictor);
+  absl::StatusOr<std::unique_ptr<RobotPolicy>> policy =
+      MakePolicy(request.planner, request.scenario->name, env->MakeScene(request.horizon));
+  if (!policy.ok()) return policy.status();
+  parts.policy = *std::move(policy);
+  parts.env = std::make_unique<env::Env>(*std::move(env));
+  return parts;
+}
 
 PredictorConfig PredictorConfigFor(const env::ScenarioSpec& scenario, const PredictorConfig& base) {
   PredictorConfig config = base;
@@ -131,7 +147,8 @@ absl::StatusOr<std::vector<RunResult>> RunExperiment(const ExperimentConfig& con
   std::atomic<bool> failed{false};
   auto worker = [&] {
     for (size_t j; !failed && (j = next.fetch_add(1)) < jobs.size();) {
-      results[j] = RunOne(scenarios[jobs[j].scenario], jobs[j], config, on_round);
+      results[j] = RunOne(config.scenarios[jobs[j].scenario], scenarios[jobs[j].scenario], jobs[j], config,
+                          on_round);
       if (!results[j].ok()) failed = true;
     }
   };

@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -15,10 +16,32 @@
 #include "atom/predictors.h"
 #include "clients/bench/closed_loop.h"
 #include "clients/bench/output.h"
+#include "clients/bench/policies.h"
 #include "env/env.h"
 #include "env/scenario.h"
 
 namespace atom::bench {
+
+// The pieces one run plays with. In-process by default (LocalRunParts); atom-bench --server
+// builds them behind atomd's services instead (clients/bench/remote_parts.h).
+struct RunParts {
+  std::unique_ptr<env::EnvInterface> env;
+  std::unique_ptr<Predictor> predictor;  // null for the predictor "none"
+  std::unique_ptr<RobotPolicy> policy;
+};
+
+struct RunPartsRequest {
+  std::string scenario_source;      // as given in ExperimentConfig::scenarios (name or path)
+  const env::ScenarioSpec* scenario;  // its loaded spec
+  std::string predictor;            // a PredictorKinds() name or "none"
+  PredictorConfig predictor_config;  // with the scenario's belief priors filled in
+  std::string planner;
+  int horizon = 10;
+};
+
+using RunPartsFactory = std::function<absl::StatusOr<RunParts>(const RunPartsRequest&)>;
+
+absl::StatusOr<RunParts> LocalRunParts(const RunPartsRequest& request);
 
 struct ExperimentConfig {
   std::vector<std::string> scenarios;   // built-in names or .textproto paths
@@ -30,6 +53,7 @@ struct ExperimentConfig {
   int horizon = 10;              // predicted steps
   int jobs = 1;                  // runs in parallel
   PredictorConfig predictor_config;  // the scenario's belief priors are filled in per run
+  RunPartsFactory make_parts;        // null: LocalRunParts
 };
 
 struct RunResult {

@@ -4,7 +4,8 @@
 //
 //   atom-bench --scenario exchange|corridor|doorway|all|PATH [--predictors atom,game_static,cv,sf]
 //              [--planner sampling_mpc|go_to_goal] [--seeds K] [--seed S] [--rounds N] [--jobs J]
-//              [--out DIR] [--no-plots]
+//              [--out DIR] [--no-plots] [--server ADDR [--auth-token-file F] [--tls-ca F]]
+//              [--render DIR [--render-rounds first,middle,last] [--render-width PX]]
 //   atom-bench --dataset DIR [--predictors cv,sf,atom] [--goals heading,track_end]
 //              [--max-windows N] [--jobs J] [--out DIR]
 //
@@ -12,7 +13,8 @@
 // and the claims on stdout; DIR/metrics.csv (one row per scenario × predictor × seed × round),
 // DIR/summary.json (means and 95% CIs over seeds), DIR/episodes.jsonl (every step, every
 // prediction, θ̂), DIR/rounds.jsonl, and PNG plots (clients/bench/plots.py, matplotlib) —
-// all written atomically. Exit status: 0 on success, 1 on a run error, 2 on bad arguments.
+// all written atomically. --server runs the same loop through atomd's services (the metrics are
+// byte-identical); --render draws the frames of chosen rounds (clients/bench/render_frames.h). Exit status: 0 on success, 1 on a run error, 2 on bad arguments.
 #include <unistd.h>
 
 #include <chrono>
@@ -20,19 +22,25 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include <CLI/CLI.hpp>
 
 #include "absl/status/status.h"
+#include "absl/strings/ascii.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_split.h"
 #include "clients/bench/dataset_mode.h"
 #include "clients/bench/experiment.h"
 #include "clients/bench/output.h"
+#include "clients/bench/remote_parts.h"
+#include "clients/bench/render_frames.h"
 #include "clients/bench/summary.h"
+#include "clients/cpp/connection.h"
 #include "env/scenario_loader.h"
 
 namespace atom::bench {
@@ -55,6 +63,12 @@ struct Args {
   std::string goals = "heading,track_end";
   int max_windows = 0;
   DatasetPrior prior;
+  std::string server;
+  std::string auth_token_file;
+  std::string tls_ca;
+  std::string render;
+  std::string render_rounds = "first,middle,last";
+  int render_width = 640;
 };
 
 std::vector<std::string> SplitList(const std::string& s) {
@@ -87,6 +101,54 @@ class Progress {
   std::chrono::steady_clock::time_point start_;
 };
 
+absl::StatusOr<std::shared_ptr<client::Connection>> ConnectToServer(const Args& args) {
+  client::ClientOptions options;
+  options.address = args.server;
+  if (!args.auth_token_file.empty()) {
+    absl::StatusOr<std::string> token = client::ReadTextFile(args.auth_token_file);
+    if (!token.ok()) return token.status();
+    options.auth_token = std::string(absl::StripAsciiWhitespace(*token));
+  }
+  if (!args.tls_ca.empty()) {
+    absl::StatusOr<std::string> ca = client::ReadTextFile(args.tls_ca);
+    if (!ca.ok()) return ca.status();
+    options.tls = true;
+    options.tls_root_certs_pem = *std::move(ca);
+  }
+  absl::StatusOr<std::shared_ptr<client::Connection>> connection = client::Connection::Create(options);
+  if (!connection.ok()) return connection.status();
+  if (absl::Status s = CheckServer(*connection); !s.ok()) return s;
+  return connection;
+}
+
+int RenderFrames(const Args& args, const std::vector<RunResult>& runs,
+                 const std::map<std::string, env::ScenarioSpec>& scenarios) {
+  env::RenderOptions options;
+  options.width = args.render_width;
+  int frames = 0, gifs = 0;
+  for (const RunResult& run : runs) {
+    const env::ScenarioSpec& scenario = scenarios.at(run.labels.scenario);
+    absl::StatusOr<std::vector<int>> rounds =
+        ParseRenderRounds(args.render_rounds, static_cast<int>(scenario.rounds.size()));
+    absl::StatusOr<std::vector<RenderedRound>> rendered =
+        rounds.ok() ? RenderRun(run, scenario, *rounds, options, args.render) : rounds.status();
+    if (!rendered.ok()) {
+      std::cerr << "atom-bench: --render: " << rendered.status().message() << "\n";
+      return 1;
+    }
+    for (const RenderedRound& r : *rendered) {
+      frames += r.frames;
+      gifs += r.gif.empty() ? 0 : 1;
+    }
+  }
+  const std::string tool = GifTool();
+  std::cout << "rendered " << frames << " frames into " << args.render << "; "
+            << (tool.empty() ? std::string("no GIFs (install Debian's ffmpeg or imagemagick for them)")
+                             : absl::StrCat(gifs, " GIFs with ", tool))
+            << "\n";
+  return 0;
+}
+
 int RunClosedLoop(const Args& args) {
   ExperimentConfig config;
   config.scenarios = args.scenario == "all" ? env::BuiltinScenarioNames() : std::vector<std::string>{args.scenario};
@@ -107,6 +169,29 @@ int RunClosedLoop(const Args& args) {
     return 2;
   }
   config.predictor_config.atom.solver.nash = args.nash == "feedback" ? NashKind::kFeedback : NashKind::kOpenLoop;
+  if (!args.server.empty()) {
+    absl::StatusOr<std::shared_ptr<client::Connection>> connection = ConnectToServer(args);
+    if (!connection.ok()) {
+      std::cerr << "atom-bench: --server " << args.server << ": " << connection.status().message() << "\n";
+      return connection.status().code() == absl::StatusCode::kInvalidArgument ? 2 : 1;
+    }
+    config.make_parts = RemoteRunParts(*std::move(connection));
+  }
+  std::map<std::string, env::ScenarioSpec> render_scenarios;  // by ScenarioSpec::name
+  if (!args.render.empty()) {
+    for (const std::string& source : config.scenarios) {
+      absl::StatusOr<env::ScenarioSpec> spec = env::LoadScenario(source);
+      if (!spec.ok()) {
+        std::cerr << "atom-bench: " << spec.status().message() << "\n";
+        return 2;
+      }
+      if (absl::Status s = ParseRenderRounds(args.render_rounds, static_cast<int>(spec->rounds.size())).status(); !s.ok()) {
+        std::cerr << "atom-bench: " << s.message() << "\n";
+        return 2;
+      }
+      render_scenarios.emplace(spec->name, *std::move(spec));
+    }
+  }
   Progress progress;
   absl::StatusOr<std::vector<RunResult>> runs = RunExperiment(
       config, [&](const RunLabels& l, const RoundResult& r, int done, int total) { progress.Update(l, r, done, total); });
@@ -130,6 +215,10 @@ int RunClosedLoop(const Args& args) {
             << "\nComparison (mean ± 95% CI over " << args.seeds << " seed" << (args.seeds == 1 ? "" : "s") << "):"
             << ComparisonTable(summary) << "\nClaims of the paper:\n"
             << ClaimsReport(summary);
+
+  if (!args.render.empty()) {
+    if (int rc = RenderFrames(args, *runs, render_scenarios); rc != 0) return rc;
+  }
 
   const std::filesystem::path out(args.out);
   for (const auto& [file, contents] :
@@ -183,12 +272,25 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber)->capture_default_str();
   app.add_option("--prior-distance", args.prior.preferred_distance, "--dataset: AToM prior preferred distance (m)")
       ->check(CLI::NonNegativeNumber)->capture_default_str();
+  app.add_option("--server", args.server, "run the closed loop through atomd at host:port (env, predictor, planner)");
+  app.add_option("--auth-token-file", args.auth_token_file, "--server: file holding the bearer token")
+      ->check(CLI::ExistingFile);
+  app.add_option("--tls-ca", args.tls_ca, "--server: TLS with this CA certificate (PEM)")->check(CLI::ExistingFile);
+  app.add_option("--render", args.render, "write one PNG per step of the chosen rounds into this folder (and GIFs)");
+  app.add_option("--render-rounds", args.render_rounds, "--render: first, middle, last, all or 1-based round numbers")
+      ->capture_default_str();
+  app.add_option("--render-width", args.render_width, "--render: frame width in pixels")
+      ->check(CLI::Range(16, atom::env::kMaxRenderSide))->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   if (!args.dataset.empty()) {
+    if (!args.server.empty() || !args.render.empty()) {
+      std::cerr << "atom-bench: --server and --render apply to the closed loop, not to --dataset\n";
+      return 2;
+    }
     const bool predictors_given = app.count("--predictors") > 0;
     return atom::bench::RunDatasetMode(args.dataset, predictors_given ? args.predictors : "cv,sf,atom", args.goals,
                                        args.max_windows, args.jobs, args.prior, args.out);

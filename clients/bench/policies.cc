@@ -20,13 +20,16 @@ absl::StatusOr<Vec2> PlannerPolicy::Act(const env::EnvSpec& spec, const env::Obs
   return plan_.velocity;
 }
 
+SamplingMpcParams BenchMpcParams(std::string_view scenario) {
+  absl::StatusOr<SamplingMpcParams> params = PaperMpcParams(scenario);
+  return params.ok() ? *params : SamplingMpcParams{};
+}
+
 absl::StatusOr<std::unique_ptr<RobotPolicy>> MakePolicy(std::string_view kind, std::string_view scenario,
                                                         const SceneSpec& scene) {
   if (kind == "go_to_goal") return std::unique_ptr<RobotPolicy>(std::make_unique<GoToGoalPolicy>());
   if (kind == "sampling_mpc") {
-    absl::StatusOr<SamplingMpcParams> params = PaperMpcParams(scenario);
-    absl::StatusOr<std::unique_ptr<SamplingMpcPlanner>> planner =
-        SamplingMpcPlanner::Create(params.ok() ? *params : SamplingMpcParams{});
+    absl::StatusOr<std::unique_ptr<SamplingMpcPlanner>> planner = SamplingMpcPlanner::Create(BenchMpcParams(scenario));
     if (!planner.ok()) return planner.status();
     return std::unique_ptr<RobotPolicy>(std::make_unique<PlannerPolicy>(*std::move(planner), scene));
   }

@@ -30,6 +30,10 @@ class PlannerPolicy : public RobotPolicy {
   Plan plan_;
 };
 
+// The sampling MPC's parameters for a scenario: the paper's for a built-in name, the library
+// defaults otherwise.
+SamplingMpcParams BenchMpcParams(std::string_view scenario);
+
 // "go_to_goal" (no predictor needed) or "sampling_mpc" (SamplingMpcPlanner with the paper's parameters
 // for a built-in scenario name, the library defaults otherwise).
 absl::StatusOr<std::unique_ptr<RobotPolicy>> MakePolicy(std::string_view kind, std::string_view scenario,
