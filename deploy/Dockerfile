@@ -29,11 +29,15 @@ RUN cmake --preset release \
  && cmake --build --preset release --target atomd atom-health atom-bench
 
 FROM debian:12-slim AS runtime
-# The shared libraries of the three binaries (ldd; libc6/libgcc-s1 are in the base image).
+# The shared libraries of the three binaries (every package ldd names; libc6/libgcc-s1 are in
+# the base image). atom-bench's --render draws with Cairo and DejaVu Sans (fontconfig).
 RUN apt-get update \
  && apt-get install -y --no-install-recommends \
       libabsl20220623 libbox2d2 libc-ares2 libgrpc++1.51 libgrpc29 libprotobuf32 libre2-9 libssl3 \
       libstdc++6 zlib1g \
+      libcairo2 libbrotli1 libbsd0 libexpat1 libfontconfig1 libfreetype6 libmd0 libpixman-1-0 \
+      libpng16-16 libx11-6 libxau6 libxcb-render0 libxcb-shm0 libxcb1 libxdmcp6 libxext6 libxrender1 \
+      fonts-dejavu-core \
  && rm -rf /var/lib/apt/lists/*
 RUN groupadd --system --gid 10001 atom \
  && useradd --system --uid 10001 --gid 10001 --no-create-home --home-dir /nonexistent --shell /usr/sbin/nologin atom \
