@@ -17,6 +17,10 @@ foreach(suite env spaces predictor planner errors registration)
   set_tests_properties(python_${suite}_test PROPERTIES TIMEOUT 300 ENVIRONMENT
     "ATOM_GYM_ATOMD=$<TARGET_FILE:atomd>;ATOM_GYM_PROTO_DIR=${ATOM_PYTHON_STUB_DIR};PYTHONPATH=${PROJECT_SOURCE_DIR}/clients/python;PYTHONDONTWRITEBYTECODE=1")
 endforeach()
+# atom-bridge (clients/bridge) as a subprocess against an in-process atomd on port 0.
+atom_add_test(bridge_test bridge_test.cc LIBS atom_server atom_client)
+target_compile_definitions(bridge_test PRIVATE ATOM_BRIDGE_PATH="$<TARGET_FILE:atom-bridge>")
+add_dependencies(bridge_test atom-bridge)
 # atom-bench --server (library path and the real binary against a loopback atomd) and --render.
 atom_add_test(bench_server_test bench_server_test.cc LIBS atom_server atom_client atom_bench_remote)
 target_compile_definitions(bench_server_test PRIVATE ATOM_BENCH_PATH="$<TARGET_FILE:atom-bench>")

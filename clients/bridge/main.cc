@@ -1,0 +1,316 @@
+// atom-bridge: feeds observed trajectories — a recorded file or a live tracker — into atomd's
+// PredictorService and writes the predictions as JSON lines (output.h).
+//
+//   atom-bridge [--input PATH|-] [--format auto|sgan|csv|jsonl] [--out FILE]
+//               [--server HOST:PORT] [--predictor atom|game_static|cv|sf] [--robot ID]
+//               [--humans ID,ID,...] [--goal ID:X,Y ...] [--oracle-goals] [--horizon H] [--dt S]
+//               [--radius M] [--realtime] [--max-steps N] [--timeout S]
+//               [--auth-token-file FILE] [--tls] [--tls-ca PEM] [--tls-server-name NAME]
+//
+// Sources (frame_source.h): ETH/UCY SGAN text files, CSV `t,id,x,y[,vx,vy]` files (header
+// optional), JSON lines (json_frame.h) from a file or stdin. Agent sets, velocities and goals:
+// observation_builder.h. Reconnects: reconnecting_predictor.h. A reader thread feeds the frames
+// (paced at the data's rate with --realtime) into an unbounded queue (frame_queue.h); the main
+// thread sends them in order (bridge.h).
+//
+// Exit status: 0 at the end of the input (or after --max-steps frames), 1 on a fatal error
+// (authentication refused, unwritable output), 2 on bad flags or an unreadable input file.
+#include <signal.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "absl/strings/ascii.h"
+#include "absl/strings/match.h"
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+#include "absl/strings/str_split.h"
+#include "atom/predictors.h"
+#include "clients/bridge/bridge.h"
+#include "clients/bridge/frame_queue.h"
+#include "clients/bridge/frame_source.h"
+#include "clients/bridge/log.h"
+#include "clients/bridge/output.h"
+
+namespace atom::bridge {
+namespace {
+
+constexpr char kFooter[] = R"(Agents: a predictor session has a fixed agent set. With --humans it is those ids plus
+--robot; a frame missing one of them gives a "skipped" line, other people are ignored. Without
+--humans it is every agent of the frame; when that set changes (people come and go) a new
+session is opened, and the predictor's state (AToM's theta estimate) restarts. Frames with no
+human or more than 16 agents are skipped. Velocities: the source's vx,vy, else the backward
+difference to the previous frame, else 0. Goals: --goal, else --oracle-goals, else 10 m ahead
+along the velocity.
+
+Output: one JSON line per input frame: {"step","t","session","predictor","agents":[{"id",
+"kind","x","y","vx","vy","trajectory":[[x,y] x horizon],"theta"}],"theta_cov","solver",
+"wall_time_s"}, or {"step","t","skipped":why}, or {"step","t","error":msg}.
+JSON-lines input: {"t":12.4,"agents":[{"id":3,"x":1.2,"y":-0.5,"vx":0.9,"vy":0.0}]}
+(vx,vy optional; t strictly increasing). Bad input lines are reported on stderr with their
+line number and skipped.
+
+Server restarts: on UNAVAILABLE, DEADLINE_EXCEEDED, CANCELLED, ABORTED or a lost session
+(NOT_FOUND) the bridge reconnects with backoff 0.1 s doubling to 5 s, forever, opens a new
+session (the predictor's state restarts; noted on stderr and by a new "session" number) and
+sends every buffered observation in order: none is lost.
+)";
+
+struct Args {
+  std::string input = "-";
+  std::string format = "auto";
+  std::string out;
+  std::string server = "127.0.0.1:50051";
+  std::string predictor = "atom";
+  std::optional<std::int64_t> robot;
+  std::vector<std::int64_t> humans;
+  std::vector<std::string> goals;
+  bool oracle_goals = false;
+  int horizon = 12;
+  std::optional<double> dt;
+  double radius = 0.25;
+  bool realtime = false;
+  std::int64_t max_steps = 0;
+  double timeout_s = 10.0;
+  std::string auth_token_file;
+  bool tls = false;
+  std::string tls_ca;
+  std::string tls_server_name;
+};
+
+// A flag error: the message on stderr, exit status 2.
+int BadFlag(const std::string& message) {
+  std::cerr << "atom-bridge: " << message << " (see --help)\n";
+  return 2;
+}
+
+// "ID:X,Y" → (id, goal); false with `error` naming what is wrong.
+bool ParseGoal(const std::string& spec, std::int64_t* id, Vec2* goal, std::string* error) {
+  const std::vector<std::string> parts = absl::StrSplit(spec, absl::ByAnyChar(":,"));
+  double x = 0.0, y = 0.0;
+  if (parts.size() != 3 || !absl::SimpleAtoi(absl::StripAsciiWhitespace(parts[0]), id) ||
+      !absl::SimpleAtod(absl::StripAsciiWhitespace(parts[1]), &x) ||
+      !absl::SimpleAtod(absl::StripAsciiWhitespace(parts[2]), &y) || !std::isfinite(x) || !std::isfinite(y)) {
+    *error = absl::StrCat("--goal '", spec, "': expected ID:X,Y with an integer id and finite metres, e.g. 3:1.5,-2");
+    return false;
+  }
+  *goal = Vec2(x, y);
+  return true;
+}
+
+std::optional<SourceFormat> ResolveFormat(const std::string& format, const std::string& input) {
+  if (format == "sgan") return SourceFormat::kSgan;
+  if (format == "csv") return SourceFormat::kCsv;
+  if (format == "jsonl") return SourceFormat::kJsonLines;
+  if (format != "auto") return std::nullopt;
+  if (input == "-") return SourceFormat::kJsonLines;
+  const std::string lower = absl::AsciiStrToLower(input);
+  if (absl::EndsWith(lower, ".csv")) return SourceFormat::kCsv;
+  if (absl::EndsWith(lower, ".jsonl") || absl::EndsWith(lower, ".ndjson") || absl::EndsWith(lower, ".json")) {
+    return SourceFormat::kJsonLines;
+  }
+  return SourceFormat::kSgan;
+}
+
+// Everything the reader thread owns (shared, so a detached reader never outlives it).
+struct Reader {
+  std::unique_ptr<std::ifstream> file;
+  std::unique_ptr<FrameSource> source;
+  FrameQueue queue;
+  bool realtime = false;
+
+  void Run() {
+    const auto start = std::chrono::steady_clock::now();
+    std::optional<double> first_time;
+    SourceFrame frame;
+    while (source->Next(&frame)) {
+      if (realtime) {
+        if (!first_time.has_value()) first_time = frame.time;
+        std::this_thread::sleep_until(start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                  std::chrono::duration<double>(frame.time - *first_time)));
+      }
+      queue.Push(std::move(frame));
+    }
+    queue.Close();
+  }
+};
+
+int Main(int argc, char** argv) {
+  Args args;
+  CLI::App app{"atom-bridge: feeds observed trajectories (ETH/UCY or CSV files, or a live tracker's JSON lines "
+               "on stdin) into atomd's PredictorService and writes the predictions as JSON lines"};
+  app.add_option("--input", args.input, "trajectory file, or - for JSON lines on stdin")->capture_default_str();
+  app.add_option("--format", args.format,
+                 "auto (by name: - or .jsonl/.ndjson/.json → jsonl, .csv → csv, else sgan), sgan (ETH/UCY "
+                 "'frame ped x y'), csv ('t,id,x,y[,vx,vy]'), jsonl")
+      ->capture_default_str();
+  app.add_option("--out", args.out, "write the JSON lines to FILE instead of stdout");
+  app.add_option("--server", args.server, "atomd address host:port")->capture_default_str();
+  app.add_option("--predictor", args.predictor,
+                 absl::StrCat("predictor kind: ", absl::StrJoin(PredictorKinds(), ", ")))
+      ->capture_default_str();
+  app.add_option("--robot", args.robot, "id of the agent that is the robot (optional)");
+  app.add_option("--humans", args.humans, "fixed set of human ids, comma-separated (default: every agent of a frame)")
+      ->delimiter(',');
+  app.add_option("--goal", args.goals, "goal of an agent, ID:X,Y (repeatable)");
+  app.add_flag("--oracle-goals", args.oracle_goals,
+               "files only: every agent's goal is its last position in the file (--goal overrides)");
+  app.add_option("--horizon", args.horizon, "predicted steps")->capture_default_str()->check(CLI::Range(1, kMaxHorizon));
+  app.add_option("--dt", args.dt,
+                 "seconds between frames = per predicted step (default: 0.4 for sgan, whose frame ids are 10 per "
+                 "step; the median frame step of a csv file; required for jsonl)");
+  app.add_option("--radius", args.radius, "agent radius (m)")->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_flag("--realtime", args.realtime, "release the frames at the data's rate (by their t)");
+  app.add_option("--max-steps", args.max_steps, "stop after N frames (0: all)")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  app.add_option("--timeout", args.timeout_s, "deadline of each call to the server (s); a slower answer counts as a server failure (reconnect, retry)")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_option("--auth-token-file", args.auth_token_file, "file holding the bearer token atomd requires");
+  app.add_flag("--tls", args.tls, "TLS with the system's root certificates");
+  app.add_option("--tls-ca", args.tls_ca, "PEM CA file to verify the server with (implies --tls)");
+  app.add_option("--tls-server-name", args.tls_server_name, "expected name in the server's certificate");
+  app.footer(kFooter);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+
+  // ---- Validate the flags and resolve defaults.
+  const std::vector<std::string>& kinds = PredictorKinds();
+  if (std::find(kinds.begin(), kinds.end(), args.predictor) == kinds.end()) {
+    return BadFlag(absl::StrCat("--predictor '", args.predictor, "': unknown kind (available: ",
+                                absl::StrJoin(kinds, ", "), ")"));
+  }
+  const std::optional<SourceFormat> format = ResolveFormat(args.format, args.input);
+  if (!format.has_value()) {
+    return BadFlag(absl::StrCat("--format '", args.format, "': expected auto, sgan, csv or jsonl"));
+  }
+  if (args.input == "-" && *format != SourceFormat::kJsonLines) {
+    return BadFlag("--input -: stdin is read as JSON lines only (give sgan/csv data as a file)");
+  }
+  for (std::size_t i = 0; i < args.humans.size(); ++i) {
+    for (std::size_t j = 0; j < i; ++j) {
+      if (args.humans[i] == args.humans[j]) return BadFlag(absl::StrCat("--humans: id ", args.humans[i], " twice"));
+    }
+    if (args.humans[i] == args.robot) {
+      return BadFlag(absl::StrCat("--humans: id ", args.humans[i], " is the --robot"));
+    }
+  }
+  if (static_cast<int>(args.humans.size()) + (args.robot.has_value() ? 1 : 0) > kMaxAgents) {
+    return BadFlag(absl::StrCat("--humans/--robot: ", args.humans.size() + (args.robot.has_value() ? 1 : 0),
+                                " agents, more than the predictor's limit of ", kMaxAgents));
+  }
+  SelectionSpec selection;
+  selection.humans = args.humans;
+  selection.robot = args.robot;
+  std::map<std::int64_t, Vec2> given_goals;
+  for (const std::string& spec : args.goals) {
+    std::int64_t id = 0;
+    Vec2 goal;
+    std::string error;
+    if (!ParseGoal(spec, &id, &goal, &error)) return BadFlag(error);
+    if (!given_goals.emplace(id, goal).second) return BadFlag(absl::StrCat("--goal: agent ", id, " given twice"));
+    if (!args.humans.empty() && id != args.robot &&
+        std::find(args.humans.begin(), args.humans.end(), id) == args.humans.end()) {
+      return BadFlag(absl::StrCat("--goal ", spec, ": agent ", id, " is not in --humans/--robot"));
+    }
+  }
+  const bool recorded = *format != SourceFormat::kJsonLines;
+  if (args.oracle_goals && !recorded) {
+    return BadFlag("--oracle-goals needs a recorded sgan or csv file (a live JSON-lines source has no last position)");
+  }
+  if (args.dt.has_value() && !(std::isfinite(*args.dt) && *args.dt > 0.0)) {
+    return BadFlag(absl::StrCat("--dt ", *args.dt, ": must be a positive number of seconds"));
+  }
+  if (!args.dt.has_value() && *format == SourceFormat::kJsonLines) {
+    return BadFlag("--dt is required with a JSON-lines source (its frame rate is not known in advance)");
+  }
+
+  // ---- Client options (files read now so that a bad path is a flag error).
+  SessionSpec session;
+  session.kind = args.predictor;
+  session.horizon = args.horizon;
+  session.radius = args.radius;
+  session.client.address = args.server;
+  session.client.timeout = absl::Seconds(args.timeout_s);
+  if (!args.auth_token_file.empty()) {
+    absl::StatusOr<std::string> token = client::ReadTextFile(args.auth_token_file);
+    if (!token.ok()) return BadFlag(absl::StrCat("--auth-token-file: ", token.status().message()));
+    session.client.auth_token = std::string(absl::StripAsciiWhitespace(*token));
+    if (session.client.auth_token.empty()) return BadFlag("--auth-token-file: the file holds no token");
+  }
+  session.client.tls = args.tls || !args.tls_ca.empty();
+  if (!args.tls_ca.empty()) {
+    absl::StatusOr<std::string> pem = client::ReadTextFile(args.tls_ca);
+    if (!pem.ok()) return BadFlag(absl::StrCat("--tls-ca: ", pem.status().message()));
+    session.client.tls_root_certs_pem = *pem;
+  }
+  session.client.tls_server_name = args.tls_server_name;
+
+  // ---- The source.
+  auto reader = std::make_shared<Reader>();
+  reader->realtime = args.realtime;
+  if (recorded) {
+    const double sgan_dt = args.dt.value_or(0.4);
+    absl::StatusOr<Recording> recording = LoadRecording(args.input, *format, sgan_dt / 10.0);
+    if (!recording.ok()) return BadFlag(absl::StrCat("--input: ", recording.status().message()));
+    if (*format == SourceFormat::kCsv && !args.dt.has_value()) {
+      if (!recording->median_step.has_value()) {
+        return BadFlag(absl::StrCat("--dt: cannot be inferred from ", args.input, " (fewer than two frames); give it"));
+      }
+      args.dt = *recording->median_step;
+    } else {
+      args.dt = sgan_dt;
+    }
+    if (args.oracle_goals) selection.goals = recording->last_positions;
+    reader->source = std::make_unique<RecordingSource>(std::move(recording->frames));
+  } else if (args.input == "-") {
+    reader->source = std::make_unique<JsonLinesSource>(&std::cin, "<stdin>");
+  } else {
+    reader->file = std::make_unique<std::ifstream>(args.input);
+    if (!*reader->file) return BadFlag(absl::StrCat("--input: cannot open '", args.input, "'"));
+    reader->source = std::make_unique<JsonLinesSource>(reader->file.get(), args.input);
+  }
+  for (const auto& [id, goal] : given_goals) selection.goals[id] = goal;
+  session.dt = *args.dt;
+
+  std::ofstream out_file;
+  if (!args.out.empty()) {
+    out_file.open(args.out, std::ios::out | std::ios::trunc);
+    if (!out_file) return BadFlag(absl::StrCat("--out: cannot open '", args.out, "' for writing"));
+  }
+  signal(SIGPIPE, SIG_IGN);  // a closed stdout shows up as a failed write
+  OutputWriter writer(args.out.empty() ? &std::cout : &out_file, args.predictor);
+
+  BridgeOptions options{.session = std::move(session), .selection = std::move(selection), .max_steps = args.max_steps};
+  std::thread reader_thread([reader] { reader->Run(); });
+  const absl::Status status = RunBridge(options, &reader->queue, &writer);
+  // Done with the input before its end (--max-steps or a fatal error): do not wait for stdin.
+  if (reader->queue.closed()) {
+    reader_thread.join();
+  } else {
+    reader_thread.detach();
+  }
+  if (!status.ok()) {
+    LogLine(absl::StrCat("fatal: ", status.ToString()));
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace
+}  // namespace atom::bridge
+
+int main(int argc, char** argv) { return atom::bridge::Main(argc, argv); }

@@ -1,0 +1,480 @@
+// The real atom-bridge binary as a subprocess against an in-process atomd on a loopback port:
+// a slice of ETH replayed (ids, horizon, finite numbers, times, CV's first point = p + v·dt;
+// AToM's θ̂ and solver status), a CSV file with bad lines, JSON lines on stdin, a server restart
+// in the middle of a live stream (every observation still gets exactly one line, in order), and
+// bad flags (exit 2 with a message).
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
+#include "tests/server/test_server.h"
+
+extern char** environ;
+
+namespace atom {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using std::chrono::milliseconds;
+using std::chrono::seconds;
+
+struct Child {
+  pid_t pid = -1;
+  int stdin_fd = -1;   // write end of the child's stdin
+  int stdout_fd = -1;  // read end of the child's stdout
+};
+
+// Starts `args` with stdin and stdout piped to us and stderr into `stderr_path`.
+Child Spawn(const std::vector<std::string>& args, const fs::path& stderr_path) {
+  int in[2], out[2];
+  if (pipe(in) != 0 || pipe(out) != 0) return {};
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_adddup2(&actions, in[0], STDIN_FILENO);
+  posix_spawn_file_actions_adddup2(&actions, out[1], STDOUT_FILENO);
+  for (int fd : {in[0], in[1], out[0], out[1]}) posix_spawn_file_actions_addclose(&actions, fd);
+  posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, stderr_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  std::vector<char*> argv;
+  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  Child child;
+  if (posix_spawn(&child.pid, argv[0], &actions, nullptr, argv.data(), environ) != 0) child.pid = -1;
+  posix_spawn_file_actions_destroy(&actions);
+  close(in[0]);
+  close(out[1]);
+  child.stdin_fd = in[1];
+  child.stdout_fd = out[0];
+  return child;
+}
+
+void WriteLine(int fd, const std::string& line) {
+  const std::string text = line + "\n";
+  ASSERT_EQ(write(fd, text.data(), text.size()), static_cast<ssize_t>(text.size()));
+}
+
+// Lines of a child's stdout, each waited for at most a timeout.
+class LineReader {
+ public:
+  explicit LineReader(int fd) : fd_(fd) {}
+  // The next line, or nullopt at EOF or after `timeout`.
+  std::optional<std::string> Next(milliseconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    for (;;) {
+      if (const std::size_t nl = buffer_.find('\n'); nl != std::string::npos) {
+        std::string line = buffer_.substr(0, nl);
+        buffer_.erase(0, nl + 1);
+        return line;
+      }
+      if (eof_ || std::chrono::steady_clock::now() >= deadline) return std::nullopt;
+      pollfd p{fd_, POLLIN, 0};
+      if (poll(&p, 1, 50) <= 0) continue;
+      char chunk[4096];
+      const ssize_t n = read(fd_, chunk, sizeof chunk);
+      if (n <= 0) {
+        eof_ = true;
+      } else {
+        buffer_.append(chunk, static_cast<std::size_t>(n));
+      }
+    }
+  }
+  // Every line until EOF (each parsed; a line that is not JSON fails the test).
+  std::vector<json> Rest(milliseconds timeout) {
+    std::vector<json> lines;
+    while (std::optional<std::string> line = Next(timeout)) {
+      json j = json::parse(*line, nullptr, false);
+      EXPECT_FALSE(j.is_discarded()) << *line;
+      lines.push_back(std::move(j));
+    }
+    EXPECT_TRUE(eof_) << "no EOF within the timeout";
+    return lines;
+  }
+
+ private:
+  int fd_;
+  std::string buffer_;
+  bool eof_ = false;
+};
+
+// Exit code of the child, or -1 if it did not exit within `timeout` (then it is killed).
+int WaitExit(pid_t pid, milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    int status = 0;
+    if (waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    std::this_thread::sleep_for(milliseconds(10));
+  }
+  kill(pid, SIGKILL);
+  waitpid(pid, nullptr, 0);
+  return -1;
+}
+
+// Runs the bridge with `stdin_lines` on its stdin (then closed): exit code, stdout lines.
+struct BridgeRun {
+  int exit_code = -2;
+  std::vector<json> lines;
+};
+
+bool Finite(const json& v) { return v.is_number() && std::isfinite(v.get<double>()); }
+
+class BridgeTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    char pattern[] = "/tmp/atom-bridge-test-XXXXXX";
+    dir_ = mkdtemp(pattern);
+  }
+  void TearDown() override {
+    std::error_code ignored;
+    fs::remove_all(dir_, ignored);
+  }
+  std::string Stderr() const {
+    std::ifstream in(dir_ / "stderr");
+    std::stringstream text;
+    text << in.rdbuf();
+    return text.str();
+  }
+  BridgeRun RunBridge(std::vector<std::string> args, const std::vector<std::string>& stdin_lines = {}) {
+    args.insert(args.begin(), ATOM_BRIDGE_PATH);
+    Child child = Spawn(args, dir_ / "stderr");
+    BridgeRun run;
+    if (child.pid < 0) return run;
+    for (const std::string& line : stdin_lines) WriteLine(child.stdin_fd, line);
+    close(child.stdin_fd);
+    LineReader reader(child.stdout_fd);
+    run.lines = reader.Rest(seconds(60));
+    close(child.stdout_fd);
+    run.exit_code = WaitExit(child.pid, seconds(20));
+    return run;
+  }
+  fs::path dir_;
+};
+
+// One ETH row.
+struct Row {
+  double frame = 0.0;
+  std::int64_t id = 0;
+  double x = 0.0, y = 0.0;
+};
+
+// The rows of the first `frames` frame ids of eth.txt, written to `path` unchanged.
+std::vector<std::vector<Row>> EthSlice(int frames, const fs::path& path) {
+  std::ifstream in(std::string(ATOM_SHARED_DIR) + "/data/ethucy/eth.txt");
+  EXPECT_TRUE(in) << "cannot open eth.txt under " << ATOM_SHARED_DIR;
+  std::ofstream out(path);
+  std::vector<std::vector<Row>> by_frame;
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream fields(line);
+    Row row;
+    double id = 0.0;
+    if (!(fields >> row.frame >> id >> row.x >> row.y)) continue;
+    row.id = static_cast<std::int64_t>(id);
+    if (by_frame.empty() || by_frame.back().front().frame != row.frame) {
+      if (static_cast<int>(by_frame.size()) == frames) break;
+      by_frame.emplace_back();
+    }
+    by_frame.back().push_back(row);
+    out << line << "\n";
+  }
+  return by_frame;
+}
+
+TEST_F(BridgeTest, ReplaysAnEthSliceOneLinePerFrameWithCvFirstPointAtPositionPlusVelocityTimesDt) {
+  constexpr int kFrames = 30, kHorizon = 12;
+  constexpr double kDt = 0.4;
+  const std::vector<std::vector<Row>> frames = EthSlice(kFrames, dir_ / "eth_slice.txt");
+  ASSERT_EQ(frames.size(), static_cast<std::size_t>(kFrames));
+  auto server = testing::TestServer::Start();
+  ASSERT_NE(server, nullptr);
+
+  const BridgeRun run = RunBridge({"--input", (dir_ / "eth_slice.txt").string(), "--server", server->server->address(),
+                             "--predictor", "cv", "--horizon", std::to_string(kHorizon)});
+  ASSERT_EQ(run.exit_code, 0) << Stderr();
+  ASSERT_EQ(run.lines.size(), frames.size()) << Stderr();
+  double previous_t = -1e300;
+  std::set<std::int64_t> previous_ids;
+  int previous_session = 0;
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    const json& line = run.lines[k];
+    SCOPED_TRACE(line.dump());
+    ASSERT_FALSE(line.contains("skipped") || line.contains("error"));
+    EXPECT_EQ(line["step"], static_cast<int>(k));
+    const double t = line["t"].get<double>();
+    EXPECT_NEAR(t, frames[k].front().frame * kDt / 10.0, 1e-9);  // 10 frame ids per 0.4 s step
+    EXPECT_GT(t, previous_t);
+    previous_t = t;
+    EXPECT_EQ(line["predictor"], "cv");
+    EXPECT_TRUE(line["solver"].is_null());
+
+    std::map<std::int64_t, const Row*> expected;
+    for (const Row& r : frames[k]) expected[r.id] = &r;
+    const json& agents = line["agents"];
+    ASSERT_EQ(agents.size(), expected.size());
+    std::set<std::int64_t> ids;
+    auto row = expected.begin();
+    for (const json& a : agents) {
+      const std::int64_t id = a["id"].get<std::int64_t>();
+      ids.insert(id);
+      ASSERT_EQ(id, row->first);  // ascending ids, the frame's people exactly
+      EXPECT_EQ(a["kind"], "human");
+      const Row& r = *row->second;
+      ++row;
+      EXPECT_DOUBLE_EQ(a["x"].get<double>(), r.x);
+      EXPECT_DOUBLE_EQ(a["y"].get<double>(), r.y);
+      // Velocity: backward difference to the previous frame if the person was in it, else 0.
+      double vx = 0.0, vy = 0.0;
+      if (k > 0) {
+        for (const Row& p : frames[k - 1]) {
+          if (p.id == id) {
+            vx = (r.x - p.x) / kDt;
+            vy = (r.y - p.y) / kDt;
+          }
+        }
+      }
+      EXPECT_NEAR(a["vx"].get<double>(), vx, 1e-9);
+      EXPECT_NEAR(a["vy"].get<double>(), vy, 1e-9);
+      const json& trajectory = a["trajectory"];
+      ASSERT_EQ(trajectory.size(), static_cast<std::size_t>(kHorizon));
+      for (const json& point : trajectory) {
+        ASSERT_EQ(point.size(), 2u);
+        EXPECT_TRUE(Finite(point[0]) && Finite(point[1])) << point;
+      }
+      EXPECT_NEAR(trajectory[0][0].get<double>(), r.x + vx * kDt, 1e-9);
+      EXPECT_NEAR(trajectory[0][1].get<double>(), r.y + vy * kDt, 1e-9);
+      EXPECT_NEAR(trajectory[kHorizon - 1][0].get<double>(), r.x + vx * kDt * kHorizon, 1e-9);
+    }
+    // A new session exactly when the set of people changes.
+    const int session = line["session"].get<int>();
+    EXPECT_EQ(session, ids == previous_ids ? previous_session : previous_session + 1);
+    previous_ids = ids;
+    previous_session = session;
+  }
+}
+
+TEST_F(BridgeTest, AtomWithFixedHumansGivesThetaCovarianceAndSolverStatusAndSkipsFramesMissingOne) {
+  EthSlice(30, dir_ / "eth_slice.txt");  // people 2 and 3 are both present from frame 5 (id 830) on
+  auto server = testing::TestServer::Start();
+  ASSERT_NE(server, nullptr);
+  const BridgeRun run = RunBridge({"--input", (dir_ / "eth_slice.txt").string(), "--server", server->server->address(),
+                             "--predictor", "atom", "--humans", "2,3", "--oracle-goals", "--max-steps", "9"});
+  ASSERT_EQ(run.exit_code, 0) << Stderr();
+  ASSERT_EQ(run.lines.size(), 9u) << Stderr();
+  for (int k = 0; k < 9; ++k) {
+    const json& line = run.lines[k];
+    SCOPED_TRACE(line.dump());
+    EXPECT_EQ(line["step"], k);
+    if (k < 5) {
+      ASSERT_TRUE(line.contains("skipped"));
+      EXPECT_TRUE(absl::StrContains(line["skipped"].get<std::string>(), "3")) << "names the missing agent";
+      continue;
+    }
+    ASSERT_TRUE(line.contains("agents"));
+    EXPECT_EQ(line["session"], 1);  // one fixed set: one session
+    ASSERT_EQ(line["agents"].size(), 2u);
+    EXPECT_EQ(line["agents"][0]["id"], 2);
+    EXPECT_EQ(line["agents"][1]["id"], 3);
+    for (const json& a : line["agents"]) {
+      ASSERT_EQ(a["theta"].size(), 2u);
+      EXPECT_GT(a["theta"][0].get<double>(), 0.0);  // v_max
+      EXPECT_EQ(a["trajectory"].size(), 12u);       // the default horizon
+    }
+    ASSERT_EQ(line["theta_cov"].size(), 4u);
+    for (const json& row : line["theta_cov"]) {
+      ASSERT_EQ(row.size(), 4u);
+      for (const json& v : row) EXPECT_TRUE(Finite(v));
+    }
+    ASSERT_TRUE(line["solver"].is_object());
+    EXPECT_FALSE(line["solver"]["status"].get<std::string>().empty());
+  }
+}
+
+TEST_F(BridgeTest, CsvBadLinesAreNamedOnStderrAndTheGoodStepsStillCome) {
+  std::ofstream(dir_ / "data.csv") << "t,id,x,y,vx,vy\n"  // 1
+                                      "0.0,1,0,0,1,0\n"   // 2
+                                      "0.0,2,5,5,0,-1\n"  // 3
+                                      "oops,1,2,3,4,5\n"  // 4: not a number
+                                      "0.5,1,0.5,0,1,0\n"  // 5
+                                      "0.5,2,5,4.5,0,-1\n"  // 6
+                                      "0.5,3,1,2\n"         // 7: 4 columns under a 6-column header
+                                      "1.0,1,1.0,0,1,0\n"   // 8
+                                      "1.0,2,5,4,0,-1\n";   // 9
+  auto server = testing::TestServer::Start();
+  ASSERT_NE(server, nullptr);
+  const BridgeRun run = RunBridge({"--input", (dir_ / "data.csv").string(), "--server", server->server->address(),
+                             "--predictor", "cv", "--horizon", "4"});
+  ASSERT_EQ(run.exit_code, 0) << Stderr();
+  const std::string err = Stderr();
+  EXPECT_TRUE(absl::StrContains(err, "data.csv:4:")) << err;
+  EXPECT_TRUE(absl::StrContains(err, "data.csv:7:")) << err;
+  EXPECT_FALSE(absl::StrContains(err, "data.csv:5:")) << err;
+  ASSERT_EQ(run.lines.size(), 3u) << err;
+  for (int k = 0; k < 3; ++k) {
+    const json& line = run.lines[k];
+    SCOPED_TRACE(line.dump());
+    EXPECT_NEAR(line["t"].get<double>(), 0.5 * k, 1e-12);
+    ASSERT_EQ(line["agents"].size(), 2u);
+    // The file's velocities, and dt = its median step 0.5 s.
+    const json& a1 = line["agents"][0];
+    EXPECT_NEAR(a1["trajectory"][0][0].get<double>(), 0.5 * k + 1.0 * 0.5, 1e-12);
+    const json& a2 = line["agents"][1];
+    EXPECT_NEAR(a2["trajectory"][0][1].get<double>(), 5.0 - 0.5 * k - 0.5, 1e-12);
+    EXPECT_EQ(a2["trajectory"].size(), 4u);
+  }
+}
+
+TEST_F(BridgeTest, JsonLinesOnStdinWithARobotAndBadLines) {
+  auto server = testing::TestServer::Start();
+  ASSERT_NE(server, nullptr);
+  const BridgeRun run = RunBridge(
+      {"--server", server->server->address(), "--predictor", "cv", "--dt", "0.2", "--horizon", "3", "--robot", "9",
+       "--humans", "1"},
+      {
+          R"({"t":0,"agents":[{"id":1,"x":0,"y":0},{"id":9,"x":3,"y":0,"vx":-1,"vy":0},{"id":4,"x":9,"y":9}]})",
+          R"({"t":0.2,"agents":[{"id":1,"x":0.2,"y":0},{"id":9,"x":2.8,"y":0,"vx":-1,"vy":0}]})",
+          R"(this is not json)",                                      // 3
+          R"({"t":0.1,"agents":[]})",                                 // 4: t goes back
+          R"({"t":0.4,"agents":[{"id":1,"x":0.4,"y":0}]})",           // 5: the robot is missing
+          R"({"t":0.6,"agents":[{"id":1,"x":0.6,"y":0,"vx":1}]})",    // 6: vx without vy
+          "",                                                         // 7: blank, ignored
+          R"({"t":0.8,"agents":[{"id":"a","x":0,"y":0}]})",           // 8: id not a number
+          R"({"t":1.0,"agents":[{"id":9,"x":2.0,"y":0,"vx":-1,"vy":0},{"id":1,"x":1.0,"y":0}]})",
+      });
+  ASSERT_EQ(run.exit_code, 0) << Stderr();
+  const std::string err = Stderr();
+  for (const char* where : {"<stdin>:3:", "<stdin>:4:", "<stdin>:6:", "<stdin>:8:"}) {
+    EXPECT_TRUE(absl::StrContains(err, where)) << where << "\n" << err;
+  }
+  EXPECT_FALSE(absl::StrContains(err, "<stdin>:7:")) << err;
+  ASSERT_EQ(run.lines.size(), 4u) << err;
+  EXPECT_EQ(run.lines[0]["step"], 0);
+  // Line 2: person 1's velocity from the backward difference (0.2 m in 0.2 s), the robot's given.
+  const json& second = run.lines[1];
+  ASSERT_EQ(second["agents"].size(), 2u) << second;
+  EXPECT_EQ(second["agents"][0]["id"], 1);
+  EXPECT_EQ(second["agents"][0]["kind"], "human");
+  EXPECT_NEAR(second["agents"][0]["trajectory"][0][0].get<double>(), 0.2 + 1.0 * 0.2, 1e-12);
+  EXPECT_EQ(second["agents"][1]["id"], 9);
+  EXPECT_EQ(second["agents"][1]["kind"], "robot");
+  EXPECT_NEAR(second["agents"][1]["trajectory"][0][0].get<double>(), 2.8 - 0.2, 1e-12);
+  // Line 5: skipped, naming the robot.
+  EXPECT_NEAR(run.lines[2]["t"].get<double>(), 0.4, 1e-12);
+  ASSERT_TRUE(run.lines[2].contains("skipped")) << run.lines[2];
+  EXPECT_TRUE(absl::StrContains(run.lines[2]["skipped"].get<std::string>(), "9"));
+  // Line 9: velocity against line 5 (the previous accepted frame): (1.0 − 0.4) / 0.6.
+  const json& last = run.lines[3];
+  EXPECT_EQ(last["step"], 3);
+  EXPECT_NEAR(last["agents"][0]["vx"].get<double>(), 1.0, 1e-12) << last;
+  EXPECT_EQ(last["session"], 1);
+}
+
+TEST_F(BridgeTest, AServerRestartLosesNoObservation) {
+  constexpr int kPerPhase = 10;
+  auto server = testing::TestServer::Start();
+  ASSERT_NE(server, nullptr);
+  const int port = server->server->port();
+  Child child = Spawn({ATOM_BRIDGE_PATH, "--server", server->server->address(), "--predictor", "cv", "--dt", "0.1",
+                       "--horizon", "5", "--timeout", "5"},
+                      dir_ / "stderr");
+  ASSERT_GT(child.pid, 0);
+  LineReader reader(child.stdout_fd);
+  auto frame = [](int k) {
+    return absl::StrCat(R"({"t":)", 0.1 * k, R"(,"agents":[{"id":7,"x":)", 0.1 * k,
+                        R"(,"y":0},{"id":8,"x":5,"y":)", -0.05 * k, "}]}");
+  };
+  std::vector<json> lines;
+  for (int k = 0; k < kPerPhase; ++k) WriteLine(child.stdin_fd, frame(k));
+  for (int k = 0; k < kPerPhase; ++k) {
+    std::optional<std::string> line = reader.Next(seconds(20));
+    ASSERT_TRUE(line.has_value()) << "line " << k << "\n" << Stderr();
+    lines.push_back(json::parse(*line));
+  }
+
+  server->server->Shutdown(absl::ZeroDuration());
+  server.reset();
+  for (int k = kPerPhase; k < 2 * kPerPhase; ++k) WriteLine(child.stdin_fd, frame(k));
+  std::this_thread::sleep_for(milliseconds(1500));  // several failed attempts, growing backoff
+  EXPECT_FALSE(reader.Next(milliseconds(10)).has_value()) << "no answer while the server is down";
+
+  server::ServerOptions options = testing::TestServerOptions();
+  options.listen = absl::StrCat("127.0.0.1:", port);
+  server = testing::TestServer::Start(options);
+  ASSERT_NE(server, nullptr);
+  for (int k = 2 * kPerPhase; k < 3 * kPerPhase; ++k) WriteLine(child.stdin_fd, frame(k));
+  close(child.stdin_fd);
+  for (json& j : reader.Rest(seconds(30))) lines.push_back(std::move(j));
+  close(child.stdout_fd);
+  ASSERT_EQ(WaitExit(child.pid, seconds(20)), 0) << Stderr();
+
+  const std::string err = Stderr();
+  ASSERT_EQ(lines.size(), static_cast<std::size_t>(3 * kPerPhase)) << err;
+  int later_session = 0;
+  for (int k = 0; k < 3 * kPerPhase; ++k) {
+    const json& line = lines[k];
+    SCOPED_TRACE(line.dump());
+    EXPECT_EQ(line["step"], k);
+    EXPECT_NEAR(line["t"].get<double>(), 0.1 * k, 1e-12);
+    ASSERT_TRUE(line.contains("agents"));
+    EXPECT_NEAR(line["agents"][0]["x"].get<double>(), 0.1 * k, 1e-12);  // its own observation
+    if (k < kPerPhase) {
+      EXPECT_EQ(line["session"], 1);
+    } else {
+      if (later_session == 0) later_session = line["session"].get<int>();
+      EXPECT_GT(later_session, 1);  // a new session after the restart...
+      EXPECT_EQ(line["session"], later_session);  // ...and only one
+    }
+  }
+  EXPECT_TRUE(absl::StrContains(err, "reconnected")) << err;
+  EXPECT_TRUE(absl::StrContains(err, "restarts")) << err;  // the predictor's state restarts
+  EXPECT_FALSE(server->log.Events("session_created").empty());
+}
+
+TEST_F(BridgeTest, BadFlagsExitWithTwoAndSayWhatIsWrong) {
+  std::ofstream(dir_ / "slice.txt") << "0\t1\t0.0\t0.0\n10\t1\t0.5\t0.0\n";
+  const std::string slice = (dir_ / "slice.txt").string();
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"--input", slice, "--predictor", "nope"}, "--predictor"},
+      {{"--input", slice, "--humans", "1,x"}, "--humans"},
+      {{"--input", slice, "--humans", "1,1"}, "twice"},
+      {{"--input", slice, "--robot", "1", "--humans", "1"}, "--robot"},
+      {{"--input", slice, "--goal", "3:1"}, "--goal"},
+      {{"--input", slice, "--dt", "-1"}, "--dt"},
+      {{"--input", slice, "--horizon", "0"}, "--horizon"},
+      {{"--input", slice, "--format", "xml"}, "--format"},
+      {{"--input", "/nonexistent/eth.txt"}, "/nonexistent/eth.txt"},
+      {{"--dt", "0.4", "--oracle-goals"}, "--oracle-goals"},
+      {{}, "--dt"},  // JSON lines on stdin need --dt
+      {{"--input", slice, "--auth-token-file", "/nonexistent/token"}, "--auth-token-file"},
+      {{"--no-such-flag"}, "no-such-flag"},
+  };
+  for (const auto& [args, expected] : cases) {
+    const BridgeRun run = RunBridge(args);
+    const std::string err = Stderr();
+    EXPECT_EQ(run.exit_code, 2) << expected << "\n" << err;
+    EXPECT_TRUE(run.lines.empty()) << expected;
+    EXPECT_TRUE(absl::StrContains(err, expected)) << "stderr should name " << expected << ":\n" << err;
+  }
+}
+
+}  // namespace
+}  // namespace atom
