@@ -16,7 +16,7 @@ add_library(atom_server
 )
 target_include_directories(atom_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(atom_server
-  PUBLIC atom atom_env atom_services_proto gRPC::grpc++ absl::status absl::statusor absl::time
+  PUBLIC atom atom_env atom_render atom_services_proto gRPC::grpc++ absl::status absl::statusor absl::time
   PRIVATE atom_warnings gRPC::grpc++_reflection nlohmann_json::nlohmann_json absl::strings absl::str_format)
 
 add_executable(atomd main.cc)

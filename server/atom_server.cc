@@ -59,8 +59,8 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   std::unique_ptr<Server> server(new Server());
   server->core_ = std::make_unique<ServerCore>(options);
   ServerCore& core = *server->core_;
-  server->env_service_ = std::make_unique<EnvServiceImpl>(core);
   server->predictor_service_ = std::make_unique<PredictorServiceImpl>(core);
+  server->env_service_ = std::make_unique<EnvServiceImpl>(core, *server->predictor_service_);
   server->planner_service_ = std::make_unique<PlannerServiceImpl>(core);
 
   grpc::EnableDefaultHealthCheckService(true);

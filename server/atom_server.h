@@ -77,8 +77,8 @@ class Server {
   void ReaperLoop();
 
   std::unique_ptr<ServerCore> core_;
+  std::unique_ptr<PredictorServiceImpl> predictor_service_;  // before env_service_, which refers to it
   std::unique_ptr<EnvServiceImpl> env_service_;
-  std::unique_ptr<PredictorServiceImpl> predictor_service_;
   std::unique_ptr<PlannerServiceImpl> planner_service_;
   std::unique_ptr<grpc::Server> server_;
   int port_ = 0;

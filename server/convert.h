@@ -19,6 +19,7 @@
 #include "atom/v1/planner.pb.h"
 #include "atom/v1/predictor.pb.h"
 #include "env/env.h"
+#include "env/render.h"
 #include "env/scenario.h"
 
 namespace atom::server {
@@ -64,6 +65,16 @@ absl::Status CheckAction(const v1::StepRequest& request);
 void ObservationToProto(const env::Observation& observation, v1::Observation* proto);
 void ResetInfoToProto(const env::ResetInfo& info, v1::ResetInfo* proto);
 void StepInfoToProto(const env::StepInfo& info, v1::StepInfo* proto);
+// Render: RenderOptions.width 0 means this.
+inline constexpr int kDefaultRenderWidth = 640;
+// The options with the proto's defaults applied (width 0 → 640, unset layers drawn, margin
+// 0.5 m); InvalidArgument naming "options.<field>" for sizes outside [0, kMaxRenderSide], a
+// negative or non-finite margin, a negative trail_length or an over-long caption.
+absl::StatusOr<env::RenderOptions> RenderOptionsFromProto(const v1::RenderOptions& proto);
+// An inline prediction's trajectories by agent index: exactly num_agents trajectories, each
+// agent index once, xy of shape [K, 2] with K <= kMaxPathKnots, finite values.
+absl::StatusOr<std::vector<Path2>> PredictionPathsFromProto(const v1::Prediction& proto, int num_agents,
+                                                            std::string_view field = "prediction");
 
 // --- PredictorService -----------------------------------------------------------------------
 

@@ -1,8 +1,12 @@
-// EnvService conversions: CreateEnv's scenario, the spec, observations and step information.
+// EnvService conversions: CreateEnv's scenario, the spec, observations, step information and
+// Render's options and inline prediction.
 #include <algorithm>
+#include <cmath>
 #include <string>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "env/scenario_loader.h"
 #include "server/convert.h"
@@ -215,6 +219,80 @@ void StepInfoToProto(const env::StepInfo& info, v1::StepInfo* proto) {
     out->set_finished(h.finished);
     out->set_script_index(h.script_index);
   }
+}
+
+absl::StatusOr<env::RenderOptions> RenderOptionsFromProto(const v1::RenderOptions& proto) {
+  env::RenderOptions o;
+  if (proto.width() < 0 || proto.width() > env::kMaxRenderSide) {
+    return absl::InvalidArgumentError(absl::StrCat("options.width: ", proto.width(), " px, must be 0 (",
+                                                   kDefaultRenderWidth, " px) or in [1, ", env::kMaxRenderSide, "]"));
+  }
+  if (proto.height() < 0 || proto.height() > env::kMaxRenderSide) {
+    return absl::InvalidArgumentError(absl::StrCat("options.height: ", proto.height(),
+                                                   " px, must be 0 (keep the map's aspect) or in [1, ",
+                                                   env::kMaxRenderSide, "]"));
+  }
+  o.width = proto.width() == 0 ? kDefaultRenderWidth : proto.width();
+  o.height = proto.height();
+  if (proto.has_margin()) {
+    if (!std::isfinite(proto.margin()) || proto.margin() < 0.0 || proto.margin() > env::kMaxRenderCoordinate) {
+      return absl::InvalidArgumentError(absl::StrFormat("options.margin: %g m, must be finite and in [0, %g]",
+                                                        proto.margin(), env::kMaxRenderCoordinate));
+    }
+    o.margin_m = proto.margin();
+  }
+  if (proto.trail_length() < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("options.trail_length: ", proto.trail_length(), ", must be >= 0 (0: the whole trail)"));
+  }
+  o.trail_length = proto.trail_length();
+  if (static_cast<int>(proto.caption().size()) > env::kMaxRenderText) {
+    return absl::InvalidArgumentError(absl::StrCat("options.caption: ", proto.caption().size(), " bytes, at most ",
+                                                   env::kMaxRenderText));
+  }
+  o.draw_grid = !proto.has_draw_grid() || proto.draw_grid();
+  o.draw_goals = !proto.has_draw_goals() || proto.draw_goals();
+  o.draw_trails = !proto.has_draw_trails() || proto.draw_trails();
+  o.draw_predictions = !proto.has_draw_predictions() || proto.draw_predictions();
+  o.draw_names = !proto.has_draw_names() || proto.draw_names();
+  o.draw_label = !proto.has_draw_label() || proto.draw_label();
+  return o;
+}
+
+absl::StatusOr<std::vector<Path2>> PredictionPathsFromProto(const v1::Prediction& proto, int num_agents,
+                                                            std::string_view field_view) {
+  const std::string field(field_view);
+  if (proto.trajectories_size() != num_agents) {
+    return absl::InvalidArgumentError(absl::StrCat(field, ".trajectories: ", proto.trajectories_size(),
+                                                   " entries, the env has ", num_agents,
+                                                   " agents (one trajectory per agent)"));
+  }
+  std::vector<Path2> paths(static_cast<size_t>(num_agents));
+  std::vector<bool> seen(static_cast<size_t>(num_agents), false);
+  for (int i = 0; i < proto.trajectories_size(); ++i) {
+    const v1::AgentTrajectory& t = proto.trajectories(i);
+    const std::string f = absl::StrCat(field, ".trajectories[", i, "]");
+    if (t.agent() >= static_cast<std::uint32_t>(num_agents)) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(f, ".agent: ", t.agent(), " is not an agent index (the env has ", num_agents, " agents)"));
+    }
+    if (seen[t.agent()]) {
+      return absl::InvalidArgumentError(absl::StrCat(f, ".agent: agent ", t.agent(), " appears twice"));
+    }
+    seen[t.agent()] = true;
+    if (t.xy_size() % 2 != 0 || t.xy_size() > 2 * kMaxPathKnots) {
+      return absl::InvalidArgumentError(absl::StrCat(f, ".xy: ", t.xy_size(), " values, need shape [K, 2] with K <= ",
+                                                     kMaxPathKnots));
+    }
+    Path2& path = paths[t.agent()];
+    path.reserve(static_cast<size_t>(t.xy_size() / 2));
+    for (int k = 0; k < t.xy_size() / 2; ++k) {
+      const Vec2 p(t.xy(2 * k), t.xy(2 * k + 1));
+      if (!p.allFinite()) return absl::InvalidArgumentError(absl::StrCat(f, ".xy[", k, "]: not finite"));
+      path.push_back(p);
+    }
+  }
+  return paths;
 }
 
 }  // namespace atom::server

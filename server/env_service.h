@@ -1,26 +1,39 @@
 // EnvService (proto/atom/v1/env.proto): gym-style environments over gRPC.
 //
 // Lifecycle of an environment: CreateEnv (validated scenario → env::Env, registered under a
-// fresh id) → Reset/Step/StepStream (serialised per id) → CloseEnv, or reclaimed by the idle
-// reaper (Server), or dropped at shutdown. Each transition writes one JSON log line.
+// fresh id) → Reset/Step/StepStream/Render (serialised per id) → CloseEnv, or reclaimed by the
+// idle reaper (Server), or dropped at shutdown. Each transition writes one JSON log line.
 // Threading: see server/service_core.h; every call's work runs on the worker pool.
+//
+// Render draws with env/render.h. The env keeps no history, so each env here keeps its
+// agents' trails: the positions since the last Reset, at most kMaxTrailPoints per agent drawn.
+// A frame is copied under the env's lock and drawn after releasing it (steps are not held up
+// by drawing); a predictor session's last prediction is copied under the session's lock
+// first (PredictorServiceImpl::LastPrediction), so no call ever holds two entries' locks.
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "atom/v1/env.grpc.pb.h"
 #include "env/env.h"
+#include "env/render.h"
+#include "server/predictor_service.h"
 #include "server/registry.h"
 #include "server/service_core.h"
 
 namespace atom::server {
 
+// Trail points per agent Render draws at most (the most recent ones of the round).
+inline constexpr int kMaxTrailPoints = 512;
+
 class EnvServiceImpl final : public v1::EnvService::CallbackService {
  public:
-  explicit EnvServiceImpl(ServerCore& core);
+  // `predictors`: whose sessions Render may draw; must outlive this service.
+  EnvServiceImpl(ServerCore& core, PredictorServiceImpl& predictors);
 
   grpc::ServerUnaryReactor* ListScenarios(grpc::CallbackServerContext* context, const v1::ListScenariosRequest* request,
                                           v1::ListScenariosResponse* response) override;
@@ -33,6 +46,8 @@ class EnvServiceImpl final : public v1::EnvService::CallbackService {
   grpc::ServerBidiReactor<v1::StepRequest, v1::StepResponse>* StepStream(grpc::CallbackServerContext* context) override;
   grpc::ServerUnaryReactor* CloseEnv(grpc::CallbackServerContext* context, const v1::CloseEnvRequest* request,
                                      v1::CloseEnvResponse* response) override;
+  grpc::ServerUnaryReactor* Render(grpc::CallbackServerContext* context, const v1::RenderRequest* request,
+                                   v1::RenderResponse* response) override;
 
   int size() const { return envs_.size(); }
   // Closes environments idle for at least timeout_ns (one env_reclaimed line each).
@@ -47,6 +62,10 @@ class EnvServiceImpl final : public v1::EnvService::CallbackService {
     bool reset_once = false;
     std::uint64_t steps = 0;
     bool cheap = false;  // steps may run inline on a reactor thread (server/service_core.h)
+    std::shared_ptr<const env::RenderScene> render_scene{};  // built once: the scenario is fixed
+    // Per agent, positions since the last Reset, oldest first; at most 2·kMaxTrailPoints
+    // (trimmed to the last kMaxTrailPoints when full: amortised O(1) per step).
+    std::vector<Path2> trails{};
   };
 
   absl::Status DoCreate(const grpc::CallbackServerContext* context, const v1::CreateEnvRequest& request,
@@ -57,8 +76,10 @@ class EnvServiceImpl final : public v1::EnvService::CallbackService {
   // lock or is not cheap (the call then goes to the pool with may_block = true).
   std::optional<absl::Status> DoStep(const v1::StepRequest& request, v1::StepResponse* response, bool may_block);
   absl::Status DoClose(const v1::CloseEnvRequest& request, v1::CloseEnvResponse* response);
+  absl::Status DoRender(const v1::RenderRequest& request, v1::RenderResponse* response);
 
   ServerCore& core_;
+  PredictorServiceImpl& predictors_;
   Registry<EnvState> envs_;
   v1::ListScenariosResponse scenarios_;  // built once
 };

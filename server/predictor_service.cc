@@ -138,8 +138,18 @@ absl::Status PredictorServiceImpl::DoObserve(const v1::ObserveRequest& request, 
   response->set_step(static_cast<std::uint32_t>(std::max(0, prediction->step)));
   response->set_sequence(state.sequence++);
   PredictionToProto(*prediction, state.predictor->Scene(), response->mutable_prediction());
+  state.last_prediction = *std::move(prediction);
   response->set_server_time_s(std::chrono::duration<double>(std::chrono::steady_clock::now() - received).count());
   return absl::OkStatus();
+}
+
+absl::StatusOr<PredictorServiceImpl::PredictionSnapshot> PredictorServiceImpl::LastPrediction(
+    std::string_view session_id) {
+  absl::StatusOr<Registry<SessionState>::Lease> lease = sessions_.Find(session_id);
+  if (!lease.ok()) return lease.status();
+  if (absl::Status s = lease->Lock(); !s.ok()) return s;
+  const SessionState& state = lease->value();
+  return PredictionSnapshot{state.kind, state.predictor->Scene().num_agents(), state.last_prediction};
 }
 
 absl::Status PredictorServiceImpl::DoClose(const v1::CloseSessionRequest& request,

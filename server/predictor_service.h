@@ -11,7 +11,9 @@
 #include <atomic>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
+#include <string_view>
 
 #include "atom/predictor.h"
 #include "atom/v1/predictor.grpc.pb.h"
@@ -36,6 +38,16 @@ class PredictorServiceImpl final : public v1::PredictorService::CallbackService 
   grpc::ServerUnaryReactor* CloseSession(grpc::CallbackServerContext* context, const v1::CloseSessionRequest* request,
                                          v1::CloseSessionResponse* response) override;
 
+  // What EnvService.Render draws of a session: a copy of its last prediction, taken under the
+  // session's lock (a concurrent Observe is wholly before or after it; the caller holds no
+  // other lock). INVALID_ARGUMENT for an empty id, NOT_FOUND for an unknown or closed one.
+  struct PredictionSnapshot {
+    std::string kind;
+    int num_agents = 0;
+    std::optional<Prediction> prediction;  // none before the session's first Observe
+  };
+  absl::StatusOr<PredictionSnapshot> LastPrediction(std::string_view session_id);
+
   int size() const { return sessions_.size(); }
   std::int64_t reserved_bytes() const { return reserved_bytes_.load(); }
   void ReclaimIdle(std::int64_t timeout_ns);
@@ -47,6 +59,7 @@ class PredictorServiceImpl final : public v1::PredictorService::CallbackService 
     std::string kind;
     std::int64_t bytes = 0;  // reserved against the memory budget; constant
     std::uint64_t sequence = 0;
+    std::optional<Prediction> last_prediction{};  // of the last successful Observe (Render)
   };
   using Entry = Registry<SessionState>::Entry;
 

@@ -50,6 +50,14 @@ absl::StatusOr<v1::CloseEnvResponse> EnvClient::CloseEnv(const std::string& env_
   return response;
 }
 
+absl::StatusOr<v1::RenderResponse> EnvClient::Render(const v1::RenderRequest& request) {
+  auto context = connection_->NewContext();
+  v1::RenderResponse response;
+  grpc::Status status = stub_->Render(context.get(), request, &response);
+  if (!status.ok()) return connection_->ToStatus(status, "EnvService/Render");
+  return response;
+}
+
 std::unique_ptr<EnvClient::StepStream> EnvClient::NewStepStream() {
   v1::EnvService::Stub* stub = stub_.get();
   return std::make_unique<StepStream>(connection_, "EnvService/StepStream",

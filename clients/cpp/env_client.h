@@ -38,6 +38,9 @@ class EnvClient {
   absl::StatusOr<v1::ResetResponse> Reset(const v1::ResetRequest& request);
   absl::Status Step(const v1::StepRequest& request, v1::StepResponse* response);
   absl::StatusOr<v1::CloseEnvResponse> CloseEnv(const std::string& env_id);
+  // A PNG (and, with include_rgb, raw RGB) of the env's current knot. Large RGB frames need
+  // a server --max-message-bytes and ClientOptions::max_message_bytes to match.
+  absl::StatusOr<v1::RenderResponse> Render(const v1::RenderRequest& request);
 
   using StepStream = RoundTripStream<v1::StepRequest, v1::StepResponse>;
   // Opened lazily by its first RoundTrip.

@@ -2,6 +2,7 @@
 # server/atom_server.h, and the real atomd binary as a subprocess), plus the conversions.
 atom_add_test(server_rpc_test server_rpc_test.cc LIBS atom_server atom_client)
 atom_add_test(server_bad_input_test server_bad_input_test.cc LIBS atom_server atom_client)
+atom_add_test(server_render_test server_render_test.cc LIBS atom_server atom_client)
 atom_add_test(server_concurrency_test server_concurrency_test.cc LIBS atom_server atom_client)
 atom_add_test(server_lifecycle_test server_lifecycle_test.cc LIBS atom_server atom_client)
 atom_add_test(server_security_test server_security_test.cc LIBS atom_server atom_client)

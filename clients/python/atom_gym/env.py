@@ -401,7 +401,10 @@ class AtomEnv(_EnvBase):
         return self._render(width, height, False).png
 
     def render_rgb(self, width=None, height=None):
-        """The current frame as an H×W×3 uint8 array (EnvService.Render with raw RGB)."""
+        """The current frame as an H×W×3 uint8 array (EnvService.Render with raw RGB).
+
+        Raw RGB is 3·W·H bytes: beyond the server's --max-message-bytes (4 MiB by default,
+        about 1024×1024) the call fails with ResourceExhaustedError; render_png is small."""
         response = self._render(width, height, True)
         expected = response.height * response.width * 3
         if len(response.rgb) != expected:

@@ -210,3 +210,78 @@ def test_seed_determines_a_noisy_episode(noisy_env):
     assert all(np.array_equal(x, y) for x, y in zip(a[0], b[0]))
     assert a[1] == b[1]
     assert any(not np.array_equal(x, y) for x, y in zip(a[0], c[0]))
+
+
+# ---- frames (EnvService.Render) ---------------------------------------------------------
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def test_render_mode_rgb_array_returns_an_h_w_3_uint8_frame(address):
+    env = AtomEnv(address, "exchange", render_mode="rgb_array", render_width=320)
+    try:
+        env.reset(seed=0)
+        env.step(np.array([-1.0, 0.0], dtype=np.float32))
+        frame = env.render()
+        assert isinstance(frame, np.ndarray) and frame.dtype == np.uint8
+        assert frame.ndim == 3 and frame.shape[1] == 320 and frame.shape[2] == 3 and frame.shape[0] >= 1
+        assert len(np.unique(frame.reshape(-1, 3), axis=0)) > 3  # a picture, not a blank
+        # the robot's centre pixel has the robot's colour (same transform as env/render.h)
+        spec = env.env_spec
+        lo, hi = spec.bounds.min, spec.bounds.max
+        margin = 0.5
+        scale = 320 / (hi.x - lo.x + 2 * margin)
+        positions, _, _ = env.joint_state()
+        x, y = positions[env.robot_index]
+        col = int(160 + scale * (x - 0.5 * (lo.x + hi.x)))
+        row = int(frame.shape[0] / 2 - scale * (y - 0.5 * (lo.y + hi.y)))
+        assert tuple(frame[row, col]) == (31, 119, 180)
+    finally:
+        env.close()
+
+
+def test_render_png_and_sizes(env):
+    env.reset(seed=0)
+    png = env.render_png(width=200, height=120)
+    assert png.startswith(PNG_SIGNATURE) and png[12:16] == b"IHDR"
+    assert int.from_bytes(png[16:20], "big") == 200 and int.from_bytes(png[20:24], "big") == 120
+    assert env.render_rgb(width=200, height=120).shape == (120, 200, 3)
+    assert env.render_rgb(width=64).shape[1] == 64
+
+
+def test_render_draws_an_attached_prediction(address, env):
+    env.reset(seed=0)
+    for _ in range(3):
+        env.step(np.array([-1.0, 0.0], dtype=np.float32))
+    plain = env.render_rgb(width=320)
+    client = atom_gym.PredictorClient(address)
+    try:
+        session = client.create_session("cv", env.scene(horizon=10))
+        positions, velocities, t = env.joint_state()
+        prediction = session.observe(positions, velocities, time=t)
+        attached = env.attach_predictor(session).render_rgb(width=320)
+        assert attached.shape == plain.shape and not np.array_equal(attached, plain)
+        inline = env.attach_predictor(None).set_render_prediction(prediction).render_rgb(width=320)
+        assert not np.array_equal(inline, plain)
+        env.set_render_prediction(None)
+        assert np.array_equal(env.render_rgb(width=320), plain)
+        session.close()
+        env.attach_predictor(session)
+        with pytest.raises(atom_gym.NotFoundError, match="session_id"):
+            env.render_png()
+        env.attach_predictor(None)
+    finally:
+        client.close()
+
+
+def test_render_errors(env):
+    with pytest.raises(atom_gym.FailedPreconditionError, match="Reset"):
+        env.render_png()
+    env.reset(seed=0)
+    with pytest.raises(atom_gym.InvalidArgumentError, match="options.width"):
+        env.render_png(width=-1)
+    with pytest.raises(atom_gym.InvalidArgumentError, match="options.height"):
+        env.render_png(width=64, height=5000)
+    with pytest.raises(atom_gym.ResourceExhaustedError, match="max-message-bytes"):
+        env.render_rgb(width=4096, height=4096)
+    assert env.render_png(width=64).startswith(PNG_SIGNATURE)

@@ -58,7 +58,9 @@ def _free_port():
 
 def test_unreachable_server_is_unavailable():
     with pytest.raises(atom_gym.UnavailableError) as info:
-        atom_gym.AtomEnv(f"127.0.0.1:{_free_port()}", "exchange", timeout=2.0)
+        # A refused connection fails at once; the generous deadline only keeps a loaded machine
+        # from turning it into DEADLINE_EXCEEDED.
+        atom_gym.AtomEnv(f"127.0.0.1:{_free_port()}", "exchange", timeout=20.0)
     assert isinstance(info.value, ConnectionError)
 
 
