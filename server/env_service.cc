@@ -21,6 +21,19 @@ void RecordTrails(const env::Observation& obs, bool reset, std::vector<Path2>* t
   }
 }
 
+// Locks the env for a Reset/Step. A worker (may_block) waits for the lock; the reactor's fast
+// path takes it only if it is free and the env is cheap to step, else nullopt: hand the call to
+// a worker.
+template <typename Lease>
+std::optional<absl::Status> LockForCall(Lease& lease, bool may_block) {
+  if (may_block) return lease.Lock();
+  absl::Status s;
+  if (!lease.TryLock(&s)) return std::nullopt;
+  if (!s.ok()) return s;
+  if (!lease.value().cheap) return std::nullopt;
+  return absl::OkStatus();
+}
+
 // Room for a RenderResponse's non-image fields and framing (bytes).
 constexpr std::int64_t kRenderResponseOverhead = 1024;
 
@@ -128,14 +141,7 @@ std::optional<absl::Status> EnvServiceImpl::DoReset(const v1::ResetRequest& requ
   if (!options.ok()) return options.status();
   absl::StatusOr<Registry<EnvState>::Lease> lease = envs_.Find(request.env_id());
   if (!lease.ok()) return lease.status();
-  if (may_block) {
-    if (absl::Status s = lease->Lock(); !s.ok()) return s;
-  } else {
-    absl::Status s;
-    if (!lease->TryLock(&s)) return std::nullopt;
-    if (!s.ok()) return s;
-    if (!lease->value().cheap) return std::nullopt;
-  }
+  if (std::optional<absl::Status> locked = LockForCall(*lease, may_block); !locked || !locked->ok()) return locked;
   EnvState& state = lease->value();
   std::optional<std::uint64_t> seed;
   if (request.has_seed()) {
@@ -159,14 +165,7 @@ std::optional<absl::Status> EnvServiceImpl::DoStep(const v1::StepRequest& reques
   if (absl::Status s = CheckAction(request); !s.ok()) return s;
   absl::StatusOr<Registry<EnvState>::Lease> lease = envs_.Find(request.env_id());
   if (!lease.ok()) return lease.status();
-  if (may_block) {
-    if (absl::Status s = lease->Lock(); !s.ok()) return s;
-  } else {
-    absl::Status s;
-    if (!lease->TryLock(&s)) return std::nullopt;
-    if (!s.ok()) return s;
-    if (!lease->value().cheap) return std::nullopt;
-  }
+  if (std::optional<absl::Status> locked = LockForCall(*lease, may_block); !locked || !locked->ok()) return locked;
   EnvState& state = lease->value();
   absl::StatusOr<env::StepResult> result =
       state.env.Step(absl::MakeConstSpan(request.action().data(), static_cast<size_t>(request.action_size())));

@@ -44,16 +44,7 @@ std::string ReadFile(const std::filesystem::path& path) {
   return s.str();
 }
 
-class BenchServerTest : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() { server_ = testing::TestServer::Start().release(); }
-  static void TearDownTestSuite() {
-    delete server_;
-    server_ = nullptr;
-  }
-  static testing::TestServer* server_;
-};
-testing::TestServer* BenchServerTest::server_ = nullptr;
+class BenchServerTest : public testing::SharedServerTest<> {};
 
 TEST_F(BenchServerTest, RemoteExperimentEqualsInProcessForEveryScenarioAndPredictor) {
   ExperimentConfig config;

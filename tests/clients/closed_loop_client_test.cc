@@ -20,16 +20,7 @@
 namespace atom {
 namespace {
 
-class ClosedLoopClientTest : public ::testing::TestWithParam<std::string> {
- protected:
-  static void SetUpTestSuite() { server_ = testing::TestServer::Start().release(); }
-  static void TearDownTestSuite() {
-    delete server_;
-    server_ = nullptr;
-  }
-  static testing::TestServer* server_;
-};
-testing::TestServer* ClosedLoopClientTest::server_ = nullptr;
+class ClosedLoopClientTest : public testing::SharedServerTest<::testing::TestWithParam<std::string>> {};
 
 TEST_P(ClosedLoopClientTest, RemoteRunWritesTheSameMetricsAndEpisodes) {
   const std::string scenario = GetParam();

@@ -14,16 +14,7 @@
 namespace atom {
 namespace {
 
-class EnvClientTest : public ::testing::TestWithParam<std::tuple<std::string, bool>> {
- protected:
-  static void SetUpTestSuite() { server_ = testing::TestServer::Start().release(); }
-  static void TearDownTestSuite() {
-    delete server_;
-    server_ = nullptr;
-  }
-  static testing::TestServer* server_;
-};
-testing::TestServer* EnvClientTest::server_ = nullptr;
+class EnvClientTest : public testing::SharedServerTest<::testing::TestWithParam<std::tuple<std::string, bool>>> {};
 
 TEST_P(EnvClientTest, WholeRoundsAreBitwiseEqualToTheInProcessEnv) {
   const auto& [scenario, stream] = GetParam();

@@ -30,16 +30,7 @@ void ExpectSamePlan(const Plan& a, const Plan& b) {
   EXPECT_EQ(a.num_feasible, b.num_feasible);
 }
 
-class PlannerClientTest : public ::testing::TestWithParam<std::string> {
- protected:
-  static void SetUpTestSuite() { server_ = testing::TestServer::Start().release(); }
-  static void TearDownTestSuite() {
-    delete server_;
-    server_ = nullptr;
-  }
-  static testing::TestServer* server_;
-};
-testing::TestServer* PlannerClientTest::server_ = nullptr;
+class PlannerClientTest : public testing::SharedServerTest<::testing::TestWithParam<std::string>> {};
 
 TEST_P(PlannerClientTest, PlansAlongARoundAreBitwiseEqual) {
   const std::string scenario = GetParam();

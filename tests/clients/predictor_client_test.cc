@@ -16,13 +16,8 @@
 namespace atom {
 namespace {
 
-class PredictorClientTest : public ::testing::Test {
+class PredictorClientTest : public testing::SharedServerTest<> {
  protected:
-  static void SetUpTestSuite() { server_ = testing::TestServer::Start().release(); }
-  static void TearDownTestSuite() {
-    delete server_;
-    server_ = nullptr;
-  }
 
   // Runs `rounds` of `scenario` in-process with a local predictor and, on an identical local
   // env, with the remote one; compares every prediction.
@@ -48,9 +43,7 @@ class PredictorClientTest : public ::testing::Test {
     }
   }
 
-  static testing::TestServer* server_;
 };
-testing::TestServer* PredictorClientTest::server_ = nullptr;
 
 TEST_F(PredictorClientTest, AtomOnExchangeOverTwoRoundsStream) { Compare("exchange", "atom", {}, {0, 1}, true); }
 TEST_F(PredictorClientTest, AtomOnExchangeUnary) { Compare("exchange", "atom", {}, {3}, false); }

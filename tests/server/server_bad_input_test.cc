@@ -44,13 +44,8 @@ void ExpectStillServes(const std::shared_ptr<client::Connection>& connection) {
   EXPECT_EQ(step->observation->step, 1);
 }
 
-class BadInputTest : public ::testing::Test {
+class BadInputTest : public testing::SharedServerTest<> {
  protected:
-  static void SetUpTestSuite() { server_ = TestServer::Start().release(); }
-  static void TearDownTestSuite() {
-    delete server_;
-    server_ = nullptr;
-  }
   void SetUp() override {
     ASSERT_NE(server_, nullptr);
     connection_ = server_->Connect();
@@ -130,13 +125,11 @@ class BadInputTest : public ::testing::Test {
     return planner_->Call(request, &response);
   }
 
-  static TestServer* server_;
   std::shared_ptr<client::Connection> connection_;
   std::unique_ptr<EnvClient> envs_;
   std::unique_ptr<PredictorClient> predictors_;
   std::unique_ptr<PlannerClient> planner_;
 };
-TestServer* BadInputTest::server_ = nullptr;
 
 // A valid scenario text with n agents (1 robot + n-1 scripted humans).
 std::string ScenarioWithAgents(int n) {

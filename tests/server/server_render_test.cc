@@ -54,13 +54,8 @@ env::Rgb PixelAt(const v1::RenderResponse& r, int col, int row) {
                   static_cast<std::uint8_t>(r.rgb()[i + 2])};
 }
 
-class ServerRenderTest : public ::testing::Test {
+class ServerRenderTest : public testing::SharedServerTest<> {
  protected:
-  static void SetUpTestSuite() { server_ = TestServer::Start().release(); }
-  static void TearDownTestSuite() {
-    delete server_;
-    server_ = nullptr;
-  }
   void SetUp() override {
     ASSERT_NE(server_, nullptr);
     connection_ = server_->Connect();
@@ -129,7 +124,6 @@ class ServerRenderTest : public ::testing::Test {
   }
   absl::StatusOr<v1::RenderResponse> Render(const v1::RenderRequest& request) { return envs_->Render(request); }
 
-  static TestServer* server_;
   std::shared_ptr<client::Connection> connection_;
   std::unique_ptr<EnvClient> envs_;
   std::unique_ptr<PredictorClient> predictors_;
@@ -137,7 +131,6 @@ class ServerRenderTest : public ::testing::Test {
   v1::Observation obs_;
 };
 
-TestServer* ServerRenderTest::server_ = nullptr;
 
 TEST_F(ServerRenderTest, PngAndRgbOfTheCurrentKnot) {
   const std::string id = NewEnv();

@@ -23,13 +23,8 @@ using client::PlannerClient;
 using client::PredictorClient;
 using testing::TestServer;
 
-class ServerRpcTest : public ::testing::Test {
+class ServerRpcTest : public testing::SharedServerTest<> {
  protected:
-  static void SetUpTestSuite() { server_ = TestServer::Start().release(); }
-  static void TearDownTestSuite() {
-    delete server_;
-    server_ = nullptr;
-  }
   void SetUp() override {
     ASSERT_NE(server_, nullptr);
     connection_ = server_->Connect();
@@ -45,10 +40,8 @@ class ServerRpcTest : public ::testing::Test {
     return r.ok() ? r->env_id() : "";
   }
 
-  static TestServer* server_;
   std::shared_ptr<client::Connection> connection_;
 };
-TestServer* ServerRpcTest::server_ = nullptr;
 
 TEST_F(ServerRpcTest, ListScenariosNamesTheBuiltIns) {
   EnvClient envs(connection_);

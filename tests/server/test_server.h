@@ -87,6 +87,20 @@ struct TestServer {
   std::unique_ptr<server::Server> server;
 };
 
+// A test suite whose tests share one server, started before the first test and stopped after
+// the last: `class MyTest : public testing::SharedServerTest<> {...}`, or with
+// SharedServerTest<::testing::TestWithParam<P>> for parameterised suites.
+template <typename Base = ::testing::Test>
+class SharedServerTest : public Base {
+ protected:
+  static void SetUpTestSuite() { server_ = TestServer::Start().release(); }
+  static void TearDownTestSuite() {
+    delete server_;
+    server_ = nullptr;
+  }
+  static inline TestServer* server_ = nullptr;
+};
+
 // grpc.health.v1.Health/Check of the whole server over `connection`.
 inline grpc::Status HealthCheck(const client::Connection& connection,
                                 grpc::health::v1::HealthCheckResponse::ServingStatus* status,
