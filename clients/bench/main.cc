@@ -14,7 +14,8 @@
 // DIR/summary.json (means and 95% CIs over seeds), DIR/episodes.jsonl (every step, every
 // prediction, θ̂), DIR/rounds.jsonl, and PNG plots (clients/bench/plots.py, matplotlib) —
 // all written atomically. --server runs the same loop through atomd's services (the metrics are
-// byte-identical); --render draws the frames of chosen rounds (clients/bench/render_frames.h). Exit status: 0 on success, 1 on a run error, 2 on bad arguments.
+// byte-identical); --render draws the frames of chosen rounds (clients/bench/render_frames.h).
+// Exit status: 0 on success, 1 on a run error, 2 on bad arguments.
 #include <unistd.h>
 
 #include <chrono>
@@ -232,6 +233,7 @@ int RunClosedLoop(const Args& args) {
   std::cout << "\nwrote " << (out / "metrics.csv").string() << ", summary.json, episodes.jsonl, rounds.jsonl\n";
   if (args.plots) {
     const std::string command = absl::StrCat("/usr/bin/python3 '", args.plot_script, "' '", out.string(), "'");
+    std::cout << std::flush;  // the script's output must follow ours, not land inside it
     if (std::system(command.c_str()) != 0) {
       std::cerr << "atom-bench: plotting failed (" << command << "); the data files are complete\n";
       return 1;
