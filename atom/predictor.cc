@@ -1,6 +1,7 @@
 #include "atom/predictor.h"
 
 #include <cmath>
+#include <string>
 
 #include "absl/strings/str_cat.h"
 
@@ -8,6 +9,17 @@ namespace atom {
 namespace {
 
 bool Finite(const Vec2& v) { return std::isfinite(v.x()) && std::isfinite(v.y()); }
+
+bool Bounded(const Vec2& v, double limit) {
+  return Finite(v) && std::abs(v.x()) <= limit && std::abs(v.y()) <= limit;
+}
+
+// Why v fails Bounded(v, limit), naming `field` (built only on the error path: validation runs
+// on every Observe, which must not allocate).
+absl::Status OutOfBounds(const Vec2& v, double limit, const std::string& field, const char* unit) {
+  if (!Finite(v)) return absl::InvalidArgumentError(absl::StrCat(field, " is not finite"));
+  return absl::InvalidArgumentError(absl::StrCat(field, " = (", v.x(), ", ", v.y(), "): beyond ±", limit, " ", unit));
+}
 
 }  // namespace
 
@@ -23,9 +35,11 @@ absl::Status ValidateScene(const SceneSpec& scene) {
   bool any_human = false;
   for (int i = 0; i < n; ++i) {
     any_human |= scene.kinds[i] == AgentKind::kHuman;
-    if (!Finite(scene.goals[i])) return absl::InvalidArgumentError(absl::StrCat("scene.goals[", i, "] is not finite"));
-    if (!(scene.radii[i] >= 0.0 && std::isfinite(scene.radii[i]))) {
-      return absl::InvalidArgumentError(absl::StrCat("scene.radii[", i, "] must be finite and >= 0"));
+    if (!Bounded(scene.goals[i], kMaxCoordinate)) {
+      return OutOfBounds(scene.goals[i], kMaxCoordinate, absl::StrCat("scene.goals[", i, "]"), "m");
+    }
+    if (!(scene.radii[i] >= 0.0 && scene.radii[i] <= kMaxRadius)) {
+      return absl::InvalidArgumentError(absl::StrCat("scene.radii[", i, "] = ", scene.radii[i], ": need 0..", kMaxRadius, " m"));
     }
   }
   if (!any_human) return absl::InvalidArgumentError("scene.agents: no human to predict");
@@ -35,12 +49,16 @@ absl::Status ValidateScene(const SceneSpec& scene) {
   }
   for (size_t p = 0; p < scene.obstacles.polygons.size(); ++p) {
     for (const Vec2& v : scene.obstacles.polygons[p].vertices) {
-      if (!Finite(v)) return absl::InvalidArgumentError(absl::StrCat("scene.obstacles.polygons[", p, "] has a non-finite vertex"));
+      if (!Bounded(v, kMaxCoordinate)) {
+        return OutOfBounds(v, kMaxCoordinate, absl::StrCat("scene.obstacles.polygons[", p, "] vertex"), "m");
+      }
     }
   }
   for (size_t s = 0; s < scene.obstacles.segments.size(); ++s) {
-    if (!Finite(scene.obstacles.segments[s].a) || !Finite(scene.obstacles.segments[s].b)) {
-      return absl::InvalidArgumentError(absl::StrCat("scene.obstacles.segments[", s, "] is not finite"));
+    for (const Vec2& end : {scene.obstacles.segments[s].a, scene.obstacles.segments[s].b}) {
+      if (!Bounded(end, kMaxCoordinate)) {
+        return OutOfBounds(end, kMaxCoordinate, absl::StrCat("scene.obstacles.segments[", s, "]"), "m");
+      }
     }
   }
   return absl::OkStatus();
@@ -53,8 +71,12 @@ absl::Status ValidateObservation(const SceneSpec& scene, const JointObservation&
   }
   if (!std::isfinite(obs.time)) return absl::InvalidArgumentError("observation.time is not finite");
   for (size_t i = 0; i < obs.agents.size(); ++i) {
-    if (!Finite(obs.agents[i].position) || !Finite(obs.agents[i].velocity)) {
-      return absl::InvalidArgumentError(absl::StrCat("observation.agents[", i, "] has a non-finite position or velocity"));
+    const AgentState& a = obs.agents[i];
+    if (!Bounded(a.position, kMaxCoordinate)) {
+      return OutOfBounds(a.position, kMaxCoordinate, absl::StrCat("observation.agents[", i, "].position"), "m");
+    }
+    if (!Bounded(a.velocity, kMaxObservedSpeed)) {
+      return OutOfBounds(a.velocity, kMaxObservedSpeed, absl::StrCat("observation.agents[", i, "].velocity"), "m/s");
     }
   }
   return absl::OkStatus();

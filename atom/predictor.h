@@ -74,10 +74,15 @@ class Predictor {
 };
 
 // Validates a scene (sizes agree, finite numbers, dt > 0, horizon in [1, kMaxHorizon], ...).
+// The magnitude bounds keep the solvers' arithmetic well-conditioned: a finite but absurd input
+// (a velocity of 1e308 m/s) is refused here instead of failing inside a game solve.
 inline constexpr int kMaxAgents = 16;
 inline constexpr int kMaxHorizon = 200;
+inline constexpr double kMaxCoordinate = 1e6;    // m: |x|, |y| of positions, goals, obstacles
+inline constexpr double kMaxObservedSpeed = 1e2;  // m/s: |vx|, |vy| of an observation
+inline constexpr double kMaxRadius = 1e2;         // m
 absl::Status ValidateScene(const SceneSpec& scene);
-// Validates an observation against a scene: agent count and finite values.
+// Validates an observation against a scene: agent count, finite values within the bounds above.
 absl::Status ValidateObservation(const SceneSpec& scene, const JointObservation& obs);
 
 }  // namespace atom

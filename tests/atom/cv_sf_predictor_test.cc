@@ -1,10 +1,12 @@
 // The constant-velocity and social-force baselines behind the Predictor interface.
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <string>
 
+#include <gtest/gtest.h>
+
+#include "absl/strings/str_cat.h"
 #include "atom/cv_predictor.h"
 #include "atom/geometry.h"
 #include "atom/predictor.h"
@@ -62,6 +64,18 @@ void ExpectBadInputsRejected(Predictor& predictor) {
   EXPECT_EQ(predictor.Observe(Observation(inf_velocity)).status().code(), absl::StatusCode::kInvalidArgument);
   EXPECT_EQ(predictor.Observe(Observation(ok, std::numeric_limits<double>::infinity())).status().code(),
             absl::StatusCode::kInvalidArgument);
+  // Finite but absurd: refused by name before any arithmetic (a game solve fails on them).
+  std::vector<AgentState> huge_velocity = ok;
+  huge_velocity[n - 1].velocity.x() = -1e308;
+  absl::Status huge = predictor.Observe(Observation(huge_velocity)).status();
+  EXPECT_EQ(huge.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(huge.message().find(absl::StrCat("observation.agents[", n - 1, "].velocity")), std::string::npos) << huge;
+  std::vector<AgentState> far_away = ok;
+  far_away[0].position.y() = 2 * kMaxCoordinate;
+  EXPECT_EQ(predictor.Observe(Observation(far_away)).status().code(), absl::StatusCode::kInvalidArgument);
+  std::vector<AgentState> fast_but_sane = ok;
+  fast_but_sane[0].velocity.x() = kMaxObservedSpeed;
+  EXPECT_TRUE(predictor.Observe(Observation(fast_but_sane)).ok());
   EXPECT_TRUE(predictor.Observe(Observation(ok)).ok());
 }
 

@@ -16,3 +16,5 @@ atom_add_test(server_convert_test server_convert_test.cc LIBS atom_server atom_c
 add_test(NAME deploy_check
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/deploy_check.py --root ${PROJECT_SOURCE_DIR}
           --binaries $<TARGET_FILE:atomd> $<TARGET_FILE:atom-health> $<TARGET_FILE:atom-bench>)
+# Mutation fuzzing of every request type (seeded: the same requests every run).
+atom_add_test(server_fuzz_test server_fuzz_test.cc LIBS atom_server atom_client)
