@@ -1,5 +1,6 @@
 #include "atom/lq_game.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
@@ -21,6 +22,23 @@ int Sum(const std::vector<int>& m) {
 
 // A stage system this badly conditioned yields a meaningless (if finite) strategy.
 constexpr double kMinReciprocalCondition = 1e-13;
+
+double L1Norm(const Eigen::MatrixXd& a) {
+  double norm = 0.0;
+  for (Eigen::Index j = 0; j < a.cols(); ++j) norm = std::max(norm, a.col(j).cwiseAbs().sum());
+  return norm;
+}
+
+// 1 / (‖A‖₁ ‖A⁻¹‖₁), exactly, from A and its LU factors, into the preallocated workspaces
+// `identity` (A's size, the identity) and `inverse`: Eigen's rcond() estimate allocates on
+// every call, and these solves must not. 0 if A⁻¹ is not finite.
+double ReciprocalCondition(const Eigen::MatrixXd& a, const Eigen::PartialPivLU<Eigen::MatrixXd>& lu,
+                           const Eigen::MatrixXd& identity, Eigen::MatrixXd* inverse) {
+  inverse->noalias() = lu.solve(identity);
+  if (!inverse->allFinite()) return 0.0;
+  const double product = L1Norm(a) * L1Norm(*inverse);
+  return product > 0.0 ? 1.0 / product : 0.0;
+}
 
 }  // namespace
 
@@ -49,7 +67,7 @@ LqFeedbackSolver::LqFeedbackSolver(int n, const std::vector<int>& control_dims, 
       Z_(control_dims.size(), Eigen::MatrixXd::Zero(n, n)),
       zeta_(control_dims.size(), Eigen::VectorXd::Zero(n)),
       S_(M_, M_), Y_(M_, n + 1), X_(M_, n + 1), F_(n, n), ZB_(n, M_), tmp_nn_(n, n), tmp_Mn_(M_, n),
-      beta_(n), tmp_n_(n), tmp_M_(M_), lu_(M_) {}
+      beta_(n), tmp_n_(n), tmp_M_(M_), identity_(Eigen::MatrixXd::Identity(M_, M_)), inverse_(M_, M_), lu_(M_) {}
 
 absl::Status LqFeedbackSolver::Solve(const LqGame& g, LqStrategy* s) {
   const int N = static_cast<int>(m_.size());
@@ -72,9 +90,9 @@ absl::Status LqFeedbackSolver::Solve(const LqGame& g, LqStrategy* s) {
       Y_.block(o, n_, mi, 1) += g.r[i][k].segment(o, mi);
     }
     lu_.compute(S_);
-    if (!(lu_.rcond() > kMinReciprocalCondition)) {
-      return absl::InternalError(absl::StrCat("feedback LQ game: coupled system singular at stage ", k,
-                                              " (rcond ", lu_.rcond(), ")"));
+    if (const double rcond = ReciprocalCondition(S_, lu_, identity_, &inverse_); !(rcond > kMinReciprocalCondition)) {
+      return absl::InternalError(
+          absl::StrCat("feedback LQ game: coupled system singular at stage ", k, " (rcond ", rcond, ")"));
     }
     X_.noalias() = lu_.solve(Y_);
     if (!X_.allFinite()) return absl::InternalError(absl::StrCat("feedback LQ game: non-finite gains at stage ", k));
@@ -112,7 +130,8 @@ LqOpenLoopSolver::LqOpenLoopSolver(int n, const std::vector<int>& control_dims, 
       mx_(control_dims.size(), std::vector<Eigen::VectorXd>(stages + 1, Eigen::VectorXd::Zero(n))),
       LinvA_(stages, Eigen::MatrixXd::Zero(n, n)), Linvc_(stages, Eigen::VectorXd::Zero(n)),
       lu_(stages, Eigen::PartialPivLU<Eigen::MatrixXd>(n)),
-      Lambda_(n, n), tmp_nn_(n, n), tmp_mn_(Sum(control_dims), n), c_(n), x0_(Eigen::VectorXd::Zero(n)), x_(n),
+      Lambda_(n, n), identity_(Eigen::MatrixXd::Identity(n, n)), inverse_(n, n), tmp_nn_(n, n),
+      tmp_mn_(Sum(control_dims), n), c_(n), x0_(Eigen::VectorXd::Zero(n)), x_(n),
       xn_(n), tmp_n_(n), tmp_m_(Sum(control_dims)) {
   for (int mi : control_dims) {
     Rinv_.emplace_back(stages, Eigen::MatrixXd::Zero(mi, mi));
@@ -144,8 +163,8 @@ absl::Status LqOpenLoopSolver::Solve(const LqGame& g, const Eigen::VectorXd& x0,
     }
     Eigen::PartialPivLU<Eigen::MatrixXd>& lu = lu_[k];
     lu.compute(Lambda_);
-    if (!(lu.rcond() > kMinReciprocalCondition)) {
-      return absl::InternalError(absl::StrCat("open-loop LQ game: Λ singular at stage ", k));
+    if (const double rcond = ReciprocalCondition(Lambda_, lu, identity_, &inverse_); !(rcond > kMinReciprocalCondition)) {
+      return absl::InternalError(absl::StrCat("open-loop LQ game: Λ singular at stage ", k, " (rcond ", rcond, ")"));
     }
     LinvA_[k].noalias() = lu.solve(A);
     for (int i = 0; i < N; ++i) {

@@ -71,6 +71,7 @@ class LqFeedbackSolver {
   std::vector<Eigen::VectorXd> zeta_;
   Eigen::MatrixXd S_, Y_, X_, F_, ZB_, tmp_nn_, tmp_Mn_;
   Eigen::VectorXd beta_, tmp_n_, tmp_M_;
+  Eigen::MatrixXd identity_, inverse_;  // the condition check's workspaces (M×M)
   Eigen::PartialPivLU<Eigen::MatrixXd> lu_;
 };
 
@@ -95,7 +96,7 @@ class LqOpenLoopSolver {
   std::vector<std::vector<Eigen::MatrixXd>> Rinv_;    // [i][k] R_ii⁻¹ (m_i×m_i)
   std::vector<std::vector<Eigen::MatrixXd>> RinvBt_;  // [i][k] R_ii⁻¹ B_iᵀ (m_i×n)
   std::vector<Eigen::PartialPivLU<Eigen::MatrixXd>> lu_;  // [k] Λ_k
-  Eigen::MatrixXd Lambda_, tmp_nn_, tmp_mn_;
+  Eigen::MatrixXd Lambda_, identity_, inverse_, tmp_nn_, tmp_mn_;  // identity_, inverse_: the condition check's
   Eigen::VectorXd c_, x0_, x_, xn_, tmp_n_, tmp_m_;
   Eigen::LLT<Eigen::MatrixXd> llt_;
 };

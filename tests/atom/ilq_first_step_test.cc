@@ -117,7 +117,9 @@ TEST_P(FirstLqStep, FeedbackSolutionOfOracleMatricesMatches) {
   ASSERT_TRUE(solver.Solve(g, &s).ok());
   const double sensitivity = Float32Sensitivity(g, s);
   const bool ill_conditioned = c_["problem"] == "exchange" && zoh_;
-  if (!ill_conditioned) EXPECT_LT(sensitivity, 2e-5);
+  if (!ill_conditioned) {
+    EXPECT_LT(sensitivity, 2e-5);
+  }
   const double tol = std::max(kFloat32Tol, 50.0 * sensitivity);
   RecordProperty("float32_sensitivity", std::to_string(sensitivity));
   for (int k = 0; k < g.T; ++k) {

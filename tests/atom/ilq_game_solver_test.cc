@@ -11,15 +11,7 @@
 
 #include "atom/geometry.h"
 
-// Counts heap allocations made by this test binary (replaces the global operator new).
-static std::atomic<long> g_allocations{0};
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size ? size : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#include "tests/testing/allocation_counter.h"
 
 namespace atom {
 namespace {
@@ -168,9 +160,9 @@ TEST_P(SolverOnPaperGames, SolveDoesNotAllocate) {
   solver->ColdStartControls(g.agents, &u0);
   const Eigen::VectorXd theta = Theta(g);
   solver->Solve(x0, theta, u0);  // first solve: lazily sized internals, if any
-  const long before = g_allocations.load();
+  const long before = testing::Allocations();
   const GameSolution& s = solver->Solve(x0, theta, u0);
-  const long after = g_allocations.load();
+  const long after = testing::Allocations();
   EXPECT_GT(s.iterations, 1);
   EXPECT_EQ(after - before, 0) << "heap allocations during Solve";
 }

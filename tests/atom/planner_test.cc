@@ -24,21 +24,7 @@
 #include "atom/geometry.h"
 #include "atom/predictor.h"
 
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-// GCC 12 flags free() of memory from the replaced operator new once both are inlined; they
-// are a matching malloc/free pair.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#include "tests/testing/allocation_counter.h"
 
 namespace atom {
 namespace {
@@ -953,14 +939,14 @@ TEST(PlanningProblemTest, NoAllocationAfterWarmUp) {
   Plan plan;
   ASSERT_TRUE(FillPlanningProblem(scene, predictions[0], 2, agents[2], 1.0, &problem).ok());
   ASSERT_TRUE(planner->PlanStepInto(problem, &plan).ok());
-  const long before = g_allocations.load();
+  const long before = testing::Allocations();
   bool ok = true;
   for (int step = 1; step < 8; ++step) {
     AgentState robot{predictions[step].trajectories[2][0], Vec2(0, 0.2)};
     ok &= FillPlanningProblem(scene, predictions[step], 2, robot, 1.0, &problem).ok();
     ok &= planner->PlanStepInto(problem, &plan).ok();
   }
-  const long allocations = g_allocations.load() - before;
+  const long allocations = testing::Allocations() - before;
   EXPECT_TRUE(ok);
   EXPECT_EQ(allocations, 0);
 }

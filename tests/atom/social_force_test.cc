@@ -15,22 +15,7 @@
 #include "atom/geometry.h"
 #include "tests/testing/golden.h"
 
-// Allocation counter for the allocation-free test: every operator new of this binary.
-// (GCC flags the malloc/free pair behind a replaced operator new/delete once inlined.)
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return operator new(size); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#include "tests/testing/allocation_counter.h"
 
 namespace atom {
 namespace {
@@ -324,9 +309,9 @@ TEST(SocialForceTest, StepWithScratchIsDeterministicAndAllocationFree) {
   }
   std::vector<SocialForceAgent> copy = agents;
   std::vector<Vec2> scratch(6);
-  const long before = g_allocations.load();
+  const long before = testing::Allocations();
   for (int k = 0; k < 10; ++k) model.Step(absl::MakeSpan(agents), map, 0.4, 10, absl::MakeSpan(scratch));
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(testing::Allocations() - before, 0);
   for (int k = 0; k < 10; ++k) model.Step(absl::MakeSpan(copy), map, 0.4, 10, absl::MakeSpan(scratch));
   for (int i = 0; i < 6; ++i) {
     EXPECT_EQ(agents[i].position, copy[i].position);

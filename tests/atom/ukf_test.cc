@@ -14,22 +14,7 @@
 
 #include "tests/testing/golden.h"
 
-// Allocation counter for the allocation-free tests: every operator new of this binary.
-// (GCC flags the malloc/free pair behind a replaced operator new/delete once inlined.)
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return operator new(size); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#include "tests/testing/allocation_counter.h"
 
 namespace atom {
 namespace {
@@ -450,7 +435,7 @@ TEST(UkfAllocationTest, PredictAndUpdateDoNotAllocate) {
     ASSERT_TRUE(ukf->Predict(Q).ok());
     ASSERT_TRUE(ukf->Update(h, z, R).ok());
 
-    const long before = g_allocations.load();
+    const long before = testing::Allocations();
     for (int k = 0; k < 5; ++k) {
       ASSERT_TRUE(ukf->Predict(Q).ok());
       ASSERT_TRUE(ukf->Update(h, z, R).ok());
@@ -459,13 +444,13 @@ TEST(UkfAllocationTest, PredictAndUpdateDoNotAllocate) {
       ASSERT_TRUE(ukf->UpdateFromSigmaMeasurements(Z, z, R).ok());
       ASSERT_TRUE(ukf->set_covariance(P_reset).ok());
     }
-    EXPECT_EQ(g_allocations.load() - before, 0) << "n=" << n << " m=" << m;
+    EXPECT_EQ(testing::Allocations() - before, 0) << "n=" << n << " m=" << m;
   }
   // The counter itself works.
-  const long before = g_allocations.load();
+  const long before = testing::Allocations();
   auto* p = new std::string(64, 'x');
   delete p;
-  EXPECT_GT(g_allocations.load(), before);
+  EXPECT_GT(testing::Allocations(), before);
 }
 
 }  // namespace

@@ -58,7 +58,9 @@ TEST_P(ClosedLoop, EveryPredictorDrivesTheMpcThroughEveryRound) {
         for (const Prediction& p : r.record.predictions) {
           ++solves;
           converged += p.solver.status == "converged";
-          if (p.solver.status != "converged") EXPECT_EQ(p.solver.status, "max_iterations");
+          if (p.solver.status != "converged") {
+            EXPECT_EQ(p.solver.status, "max_iterations");
+          }
         }
       }
       if (GetParam() == "exchange") {
