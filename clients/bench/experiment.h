@@ -31,10 +31,10 @@ struct RunParts {
 };
 
 struct RunPartsRequest {
-  std::string scenario_source;      // as given in ExperimentConfig::scenarios (name or path)
-  const env::ScenarioSpec* scenario;  // its loaded spec
-  std::string predictor;            // a PredictorKinds() name or "none"
-  PredictorConfig predictor_config;  // with the scenario's belief priors filled in
+  std::string scenario_source;                  // as in ExperimentConfig::scenarios (name or path)
+  const env::ScenarioSpec* scenario = nullptr;  // its loaded spec
+  std::string predictor;                        // a PredictorKinds() name or "none"
+  PredictorConfig predictor_config;             // with the scenario's belief priors filled in
   std::string planner;
   int horizon = 10;
 };
