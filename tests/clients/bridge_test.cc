@@ -3,11 +3,6 @@
 // AToM's θ̂ and solver status), a CSV file with bad lines, JSON lines on stdin, a server restart
 // in the middle of a live stream (every observation still gets exactly one line, in order), and
 // bad flags (exit 2 with a message).
-#include <fcntl.h>
-#include <poll.h>
-#include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -29,8 +24,7 @@
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "tests/server/test_server.h"
-
-extern char** environ;
+#include "tests/testing/subprocess.h"
 
 namespace atom {
 namespace {
@@ -40,94 +34,26 @@ using nlohmann::json;
 using std::chrono::milliseconds;
 using std::chrono::seconds;
 
-struct Child {
-  pid_t pid = -1;
-  int stdin_fd = -1;   // write end of the child's stdin
-  int stdout_fd = -1;  // read end of the child's stdout
-};
-
-// Starts `args` with stdin and stdout piped to us and stderr into `stderr_path`.
-Child Spawn(const std::vector<std::string>& args, const fs::path& stderr_path) {
-  int in[2], out[2];
-  if (pipe(in) != 0 || pipe(out) != 0) return {};
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_adddup2(&actions, in[0], STDIN_FILENO);
-  posix_spawn_file_actions_adddup2(&actions, out[1], STDOUT_FILENO);
-  for (int fd : {in[0], in[1], out[0], out[1]}) posix_spawn_file_actions_addclose(&actions, fd);
-  posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, stderr_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  std::vector<char*> argv;
-  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  Child child;
-  if (posix_spawn(&child.pid, argv[0], &actions, nullptr, argv.data(), environ) != 0) child.pid = -1;
-  posix_spawn_file_actions_destroy(&actions);
-  close(in[0]);
-  close(out[1]);
-  child.stdin_fd = in[1];
-  child.stdout_fd = out[0];
-  return child;
-}
+using testing::Child;
+using testing::LineReader;
+using testing::Spawn;
+using testing::WaitExit;
 
 void WriteLine(int fd, const std::string& line) {
   const std::string text = line + "\n";
   ASSERT_EQ(write(fd, text.data(), text.size()), static_cast<ssize_t>(text.size()));
 }
 
-// Lines of a child's stdout, each waited for at most a timeout.
-class LineReader {
- public:
-  explicit LineReader(int fd) : fd_(fd) {}
-  // The next line, or nullopt at EOF or after `timeout`.
-  std::optional<std::string> Next(milliseconds timeout) {
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    for (;;) {
-      if (const std::size_t nl = buffer_.find('\n'); nl != std::string::npos) {
-        std::string line = buffer_.substr(0, nl);
-        buffer_.erase(0, nl + 1);
-        return line;
-      }
-      if (eof_ || std::chrono::steady_clock::now() >= deadline) return std::nullopt;
-      pollfd p{fd_, POLLIN, 0};
-      if (poll(&p, 1, 50) <= 0) continue;
-      char chunk[4096];
-      const ssize_t n = read(fd_, chunk, sizeof chunk);
-      if (n <= 0) {
-        eof_ = true;
-      } else {
-        buffer_.append(chunk, static_cast<std::size_t>(n));
-      }
-    }
+// Every line until EOF (each parsed; a line that is not JSON fails the test).
+std::vector<json> RestAsJson(LineReader& reader, milliseconds timeout) {
+  std::vector<json> lines;
+  while (std::optional<std::string> line = reader.Next(timeout)) {
+    json j = json::parse(*line, nullptr, false);
+    EXPECT_FALSE(j.is_discarded()) << *line;
+    lines.push_back(std::move(j));
   }
-  // Every line until EOF (each parsed; a line that is not JSON fails the test).
-  std::vector<json> Rest(milliseconds timeout) {
-    std::vector<json> lines;
-    while (std::optional<std::string> line = Next(timeout)) {
-      json j = json::parse(*line, nullptr, false);
-      EXPECT_FALSE(j.is_discarded()) << *line;
-      lines.push_back(std::move(j));
-    }
-    EXPECT_TRUE(eof_) << "no EOF within the timeout";
-    return lines;
-  }
-
- private:
-  int fd_;
-  std::string buffer_;
-  bool eof_ = false;
-};
-
-// Exit code of the child, or -1 if it did not exit within `timeout` (then it is killed).
-int WaitExit(pid_t pid, milliseconds timeout) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < deadline) {
-    int status = 0;
-    if (waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-    std::this_thread::sleep_for(milliseconds(10));
-  }
-  kill(pid, SIGKILL);
-  waitpid(pid, nullptr, 0);
-  return -1;
+  EXPECT_TRUE(reader.eof()) << "no EOF within the timeout";
+  return lines;
 }
 
 // Runs the bridge with `stdin_lines` on its stdin (then closed): exit code, stdout lines.
@@ -140,34 +66,21 @@ bool Finite(const json& v) { return v.is_number() && std::isfinite(v.get<double>
 
 class BridgeTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    char pattern[] = "/tmp/atom-bridge-test-XXXXXX";
-    dir_ = mkdtemp(pattern);
-  }
-  void TearDown() override {
-    std::error_code ignored;
-    fs::remove_all(dir_, ignored);
-  }
-  std::string Stderr() const {
-    std::ifstream in(dir_ / "stderr");
-    std::stringstream text;
-    text << in.rdbuf();
-    return text.str();
-  }
+  std::string Stderr() const { return dir_.Read("stderr"); }
   BridgeRun RunBridge(std::vector<std::string> args, const std::vector<std::string>& stdin_lines = {}) {
     args.insert(args.begin(), ATOM_BRIDGE_PATH);
-    Child child = Spawn(args, dir_ / "stderr");
+    Child child = Spawn(args, dir_ / "stderr", {.pipe_stdin = true});
     BridgeRun run;
     if (child.pid < 0) return run;
     for (const std::string& line : stdin_lines) WriteLine(child.stdin_fd, line);
     close(child.stdin_fd);
     LineReader reader(child.stdout_fd);
-    run.lines = reader.Rest(seconds(60));
+    run.lines = RestAsJson(reader, seconds(60));
     close(child.stdout_fd);
     run.exit_code = WaitExit(child.pid, seconds(20));
     return run;
   }
-  fs::path dir_;
+  testing::ScratchDir dir_{"atom-bridge-test"};
 };
 
 // One ETH row.
@@ -395,7 +308,7 @@ TEST_F(BridgeTest, AServerRestartLosesNoObservation) {
   const int port = server->server->port();
   Child child = Spawn({ATOM_BRIDGE_PATH, "--server", server->server->address(), "--predictor", "cv", "--dt", "0.1",
                        "--horizon", "5", "--timeout", "5"},
-                      dir_ / "stderr");
+                      dir_ / "stderr", {.pipe_stdin = true});
   ASSERT_GT(child.pid, 0);
   LineReader reader(child.stdout_fd);
   auto frame = [](int k) {
@@ -422,7 +335,7 @@ TEST_F(BridgeTest, AServerRestartLosesNoObservation) {
   ASSERT_NE(server, nullptr);
   for (int k = 2 * kPerPhase; k < 3 * kPerPhase; ++k) WriteLine(child.stdin_fd, frame(k));
   close(child.stdin_fd);
-  for (json& j : reader.Rest(seconds(30))) lines.push_back(std::move(j));
+  for (json& j : RestAsJson(reader, seconds(30))) lines.push_back(std::move(j));
   close(child.stdout_fd);
   ASSERT_EQ(WaitExit(child.pid, seconds(20)), 0) << Stderr();
 

@@ -1,11 +1,7 @@
 // The real atomd binary as a subprocess: port 0 (the chosen port printed on stdout), token
 // auth from a file, every service reachable, the atom-health probe, SIGTERM → graceful exit 0,
 // JSON log lines on stderr without the token; bad flags exit 2.
-#include <fcntl.h>
-#include <poll.h>
 #include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -27,8 +23,7 @@
 #include "clients/cpp/env_client.h"
 #include "clients/cpp/planner_client.h"
 #include "clients/cpp/predictor_client.h"
-
-extern char** environ;
+#include "tests/testing/subprocess.h"
 
 namespace atom {
 namespace {
@@ -36,66 +31,17 @@ namespace {
 namespace fs = std::filesystem;
 constexpr char kToken[] = "binary-test-token-93af";
 
-struct Child {
-  pid_t pid = -1;
-  int stdout_fd = -1;
-};
+using testing::Child;
+using testing::Spawn;
+using testing::WaitExit;
 
-// Starts `argv` with stdout piped to us (or into `stdout_path`) and stderr into `stderr_path`.
-Child Spawn(const std::vector<std::string>& args, const fs::path& stderr_path, const fs::path& stdout_path = {}) {
-  int out[2];
-  if (pipe(out) != 0) return {};
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  if (stdout_path.empty()) {
-    posix_spawn_file_actions_adddup2(&actions, out[1], STDOUT_FILENO);
-  } else {
-    posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, stdout_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  }
-  posix_spawn_file_actions_addclose(&actions, out[0]);
-  posix_spawn_file_actions_addclose(&actions, out[1]);
-  posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, stderr_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  std::vector<char*> argv;
-  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  Child child;
-  if (posix_spawn(&child.pid, argv[0], &actions, nullptr, argv.data(), environ) != 0) child.pid = -1;
-  posix_spawn_file_actions_destroy(&actions);
-  close(out[1]);
-  child.stdout_fd = out[0];
-  return child;
-}
-
-// One line of the child's stdout, waiting at most `timeout`.
+// The first line of the child's stdout, waiting at most `timeout` ("" if none).
 std::string ReadLine(int fd, std::chrono::milliseconds timeout) {
-  std::string line;
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < deadline) {
-    pollfd p{fd, POLLIN, 0};
-    if (poll(&p, 1, 50) <= 0) continue;
-    char c;
-    if (read(fd, &c, 1) != 1) break;
-    if (c == '\n') return line;
-    line.push_back(c);
-  }
-  return line;
-}
-
-// Exit code of the child, or -1 if it did not exit within `timeout` (then it is killed).
-int WaitExit(pid_t pid, std::chrono::milliseconds timeout) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < deadline) {
-    int status = 0;
-    if (waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  kill(pid, SIGKILL);
-  waitpid(pid, nullptr, 0);
-  return -1;
+  return testing::LineReader(fd).Next(timeout).value_or("");
 }
 
 int RunToExit(const std::vector<std::string>& args, const fs::path& stderr_path) {
-  Child child = Spawn(args, stderr_path, fs::path(stderr_path).replace_extension(".out"));
+  Child child = Spawn(args, stderr_path, {.stdout_path = fs::path(stderr_path).replace_extension(".out")});
   if (child.pid < 0) return -2;
   close(child.stdout_fd);
   return WaitExit(child.pid, std::chrono::seconds(20));
@@ -103,22 +49,9 @@ int RunToExit(const std::vector<std::string>& args, const fs::path& stderr_path)
 
 class AtomdBinaryTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    char pattern[] = "/tmp/atomd-test-XXXXXX";
-    dir_ = mkdtemp(pattern);
-    std::ofstream(dir_ / "token") << kToken << "\n";
-  }
-  void TearDown() override {
-    std::error_code ignored;
-    fs::remove_all(dir_, ignored);
-  }
-  std::string Stderr() const {
-    std::ifstream in(dir_ / "stderr");
-    std::stringstream text;
-    text << in.rdbuf();
-    return text.str();
-  }
-  fs::path dir_;
+  void SetUp() override { std::ofstream(dir_ / "token") << kToken << "\n"; }
+  std::string Stderr() const { return dir_.Read("stderr"); }
+  testing::ScratchDir dir_{"atomd-test"};
 };
 
 TEST_F(AtomdBinaryTest, ServesOnAChosenPortAndStopsGracefullyOnSigterm) {
