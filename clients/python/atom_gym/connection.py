@@ -157,3 +157,26 @@ def resolve(target, *, token=None, tls=False, timeout=DEFAULT_TIMEOUT):
     if isinstance(target, Connection):
         return target, False
     return Connection(target, token=token, tls=tls, timeout=timeout), True
+
+
+class ServiceClient:
+    """What every service client shares: its Connection (given, or made for an address and then
+    owned), ``close()`` (closes the channel only if owned; idempotent) and ``with`` support."""
+
+    def __init__(self, address=DEFAULT_ADDRESS, *, token=None, tls=False, timeout=DEFAULT_TIMEOUT):
+        self._conn, self._owns_conn = resolve(address, token=token, tls=tls, timeout=timeout)
+
+    @property
+    def connection(self):
+        return self._conn
+
+    def close(self):
+        """Closes the channel if this client made it. Idempotent."""
+        if self._owns_conn:
+            self._conn.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()

@@ -68,21 +68,13 @@ def _humans(humans, human_radius):
     return out
 
 
-class PlannerClient:
+class PlannerClient(_connection.ServiceClient):
     """PlannerService client.
 
     Args:
         address: "host:port" or a shared :class:`atom_gym.Connection`.
         token, tls, timeout: as for :class:`atom_gym.Connection`.
     """
-
-    def __init__(self, address=_connection.DEFAULT_ADDRESS, *, token=None, tls=False,
-                 timeout=_connection.DEFAULT_TIMEOUT):
-        self._conn, self._owns_conn = _connection.resolve(address, token=token, tls=tls, timeout=timeout)
-
-    @property
-    def connection(self):
-        return self._conn
 
     def plan(self, robot_position, robot_velocity, goal, *, max_speed, dt, robot_radius=0.25, humans=None,
              human_radius=0.25, obstacles=None, preset="", params=None):
@@ -127,14 +119,3 @@ class PlannerClient:
                           "total": r.cost.total},
                     num_candidates=r.num_candidates, num_feasible=r.num_feasible, wall_time_s=r.wall_time_s,
                     proto=r)
-
-    def close(self):
-        """Closes the channel if this client made it. Idempotent."""
-        if self._owns_conn:
-            self._conn.close()
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()

@@ -319,21 +319,13 @@ class PredictorSession:
         return f"PredictorSession({self.predictor!r}, {self.session_id!r})"
 
 
-class PredictorClient:
+class PredictorClient(_connection.ServiceClient):
     """PredictorService client.
 
     Args:
         address: "host:port" or a shared :class:`atom_gym.Connection`.
         token, tls, timeout: as for :class:`atom_gym.Connection`.
     """
-
-    def __init__(self, address=_connection.DEFAULT_ADDRESS, *, token=None, tls=False,
-                 timeout=_connection.DEFAULT_TIMEOUT):
-        self._conn, self._owns_conn = _connection.resolve(address, token=token, tls=tls, timeout=timeout)
-
-    @property
-    def connection(self):
-        return self._conn
 
     def list_predictors(self):
         """The predictor kinds the server offers, e.g. ["atom", "game_static", "cv", "sf"]."""
@@ -349,14 +341,3 @@ class PredictorClient:
         request.config.CopyFrom(config_from(config))
         response = self._conn.call("PredictorService/CreateSession", self._conn.predictor.CreateSession, request)
         return PredictorSession(self._conn, response, owner=self)
-
-    def close(self):
-        """Closes the channel if this client made it. Idempotent."""
-        if self._owns_conn:
-            self._conn.close()
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
