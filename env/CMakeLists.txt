@@ -22,6 +22,7 @@ add_library(atom_env
   scenario.cc
   scenario_loader.cc
   scripted_path.cc
+  vector_env.cc
   ${ATOM_BUILTIN_SCENARIOS_CC}
 )
 target_include_directories(atom_env PUBLIC ${PROJECT_SOURCE_DIR})
