@@ -279,15 +279,19 @@ _NP_DTYPES = {
 _BOOL = np.dtype(np.bool_)
 
 
-def _array(tensor, dtype_code, shape, field, method, as_dtype=None):
-    """The Tensor's data as a (read-only) array of shape, without copying."""
+def _array(tensor, dtype_code, m, d, field, method, as_dtype=None):
+    """The Tensor's data as a read-only array [m] (or [m, d] when d), without copying."""
     if tensor.dtype != dtype_code:
         raise errors.InternalError(f"batch.{field}: dtype {tensor.dtype}, expected {dtype_code}", method=method)
     try:
-        return np.frombuffer(tensor.data, dtype=as_dtype or _NP_DTYPES[dtype_code]).reshape(shape)
+        a = np.frombuffer(tensor.data, dtype=as_dtype or _NP_DTYPES[dtype_code])
+        if d:
+            return a.reshape(m, d)
+        if a.shape[0] == m:
+            return a
     except ValueError:
-        raise errors.InternalError(f"batch.{field}: {len(tensor.data)} bytes for shape {shape}",
-                                   method=method) from None
+        pass
+    raise errors.InternalError(f"batch.{field}: {len(tensor.data)} bytes for {m} envs", method=method)
 
 
 _F32, _F64, _U8, _I32 = env_pb2.DTYPE_FLOAT32, env_pb2.DTYPE_FLOAT64, env_pb2.DTYPE_UINT8, env_pb2.DTYPE_INT32
@@ -296,9 +300,30 @@ _FIELDS = (("observations", _F32, None, True), ("rewards", _F64, None, False),
            ("terminated", _U8, _BOOL, False), ("truncated", _U8, _BOOL, False),
            ("round", _I32, None, False), ("step", _I32, None, False), ("collisions", _I32, None, False),
            ("reached_goal", _U8, _BOOL, False), ("autoreset", _U8, _BOOL, False))
-_FINAL_FIELDS = (("final_valid", _U8, _BOOL, False), ("final_observations", _F32, None, True),
-                 ("final_round", _I32, None, False), ("final_step", _I32, None, False),
-                 ("final_collisions", _I32, None, False), ("final_reached_goal", _U8, _BOOL, False))
+_FINAL_FIELDS = (("final_observations", _F32, None, True), ("final_round", _I32, None, False),
+                 ("final_step", _I32, None, False), ("final_collisions", _I32, None, False),
+                 ("final_reached_goal", _U8, _BOOL, False))
+
+
+def _decode(b, m, d, same_step, method):
+    """{field: array} of one part's VectorBatch (views of its buffers)."""
+    if b.num_envs != m:
+        raise errors.InternalError(f"batch.num_envs {b.num_envs}, expected {m}", method=method)
+    arrays = {name: _array(getattr(b, name), code, m, d if row else 0, name, method, view)
+              for name, code, view, row in _FIELDS}
+    if same_step:
+        ended = _array(b.final_valid, _U8, m, 0, "final_valid", method, _BOOL) if b.HasField("final_valid") \
+            else np.zeros(m, dtype=np.bool_)
+        arrays["final_valid"] = ended
+        any_ended = ended.any()
+        for name, code, view, row in _FINAL_FIELDS:
+            if any_ended:
+                arrays[name] = _array(getattr(b, name), code, m, d if row else 0, name, method, view)
+            else:  # not read: no env of this part ended
+                arrays[name] = np.zeros((m, d) if row else (m,), dtype=view or _NP_DTYPES[code])
+    return arrays
+
+
 _INFO_KEYS = ("round", "step", "collisions", "reached_goal", "autoreset")
 _FINAL_INFO_KEYS = ("round", "step", "collisions", "reached_goal")
 
@@ -683,22 +708,8 @@ class AtomVectorEnv(_VectorEnvBase):
         failures = 0
         for part, response in zip(self._parts, responses):
             b = response.batch
-            m = part.num_envs
-            if b.num_envs != m:
-                raise errors.InternalError(f"batch.num_envs {b.num_envs}, expected {m}", method=method)
-            arrays = {}
-            for name, code, view, row in _FIELDS:
-                arrays[name] = _array(getattr(b, name), code, (m, d) if row else (m,), name, method, view)
-            if same_step:
-                present = b.HasField("final_valid")
-                for name, code, view, row in _FINAL_FIELDS:
-                    shape = (m, d) if row else (m,)
-                    if present:
-                        arrays[name] = _array(getattr(b, name), code, shape, name, method, view)
-                    else:  # no env of this part ended
-                        arrays[name] = np.zeros(shape, dtype=view or _NP_DTYPES[code])
+            per_part.append(_decode(b, part.num_envs, d, same_step, method))
             failures += b.prediction_failures
-            per_part.append(arrays)
         self.prediction_failures = failures
         if len(per_part) == 1:
             batch = per_part[0]
@@ -707,9 +718,10 @@ class AtomVectorEnv(_VectorEnvBase):
         else:
             batch = {k: np.concatenate([p[k] for p in per_part]) for k in per_part[0]}
         infos = {}
+        mask = np.ones(n, dtype=np.bool_)
         for key in _INFO_KEYS:
             infos[key] = batch[key]
-            infos["_" + key] = np.ones(n, dtype=np.bool_)
+            infos["_" + key] = mask.copy()
         obs = batch["observations"]
         if reset:
             return obs, infos
