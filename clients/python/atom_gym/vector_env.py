@@ -339,12 +339,18 @@ class _Part:
         self.env_id = ""
         self.requests = None  # the open VectorStepStream's request queue
         self.call = None      # ... and its response iterator
-        self.pending = False  # a request was sent whose response was not read
+        self.sent_at = None   # monotonic time of the request whose response was not read yet
+        self.timed_out = False
 
     def open_stream(self):
         self.requests = queue.SimpleQueue()
         self.call = self.conn.env.VectorStepStream(iter(self.requests.get, _END), metadata=self.conn.metadata)
-        self.pending = False
+        self.sent_at = None
+
+    def send(self, request):
+        self.timed_out = False
+        self.sent_at = time.monotonic()
+        self.requests.put(request)
 
     def drop_stream(self, drain=False):
         """Ends the stream (half-close; drained when asked) and forgets it."""
@@ -353,14 +359,14 @@ class _Part:
         call, self.call = self.call, None
         self.requests.put(_END)
         self.requests = None
-        if drain and not self.pending:
+        if drain and self.sent_at is None:
             try:
                 for _ in call:
                     pass
             except grpc.RpcError:
                 pass
         call.cancel()
-        self.pending = False
+        self.sent_at = None
 
 
 class AtomVectorEnv(_VectorEnvBase):
@@ -416,12 +422,9 @@ class AtomVectorEnv(_VectorEnvBase):
         self.autoreset_mode = mode
         self.transport = transport
         self.copy = bool(copy)
-        self._timeout = float(timeout)
         self._reset_once = False
         self._watch = None  # the stream watchdog thread
         self._watch_stop = threading.Event()
-        self._inflight_since = None
-        self._timed_out = False
         self.prediction_failures = 0
 
         request = env_pb2.CreateVectorEnvRequest(
@@ -658,47 +661,39 @@ class AtomVectorEnv(_VectorEnvBase):
     def _stream(self, requests):
         method = "EnvService/VectorStepStream"
         for part in self._parts:
-            if part.pending:  # an interrupted round trip: its response would be out of step
+            if part.sent_at is not None:  # an interrupted round trip: its response would be out of step
                 part.drop_stream()
             if part.call is None:
                 part.open_stream()
                 self._start_watch()
-        self._timed_out = False
-        self._inflight_since = time.monotonic()
-        for part, request in zip(self._parts, requests):
-            part.pending = True
-            part.requests.put(request)
+        for part, request in zip(self._parts, requests):  # every server starts at once
+            part.send(request)
         responses, failure = [], None
-        try:
-            for part in self._parts:
-                try:
-                    responses.append(next(part.call))
-                    part.pending = False
-                except StopIteration:
-                    part.pending = False
-                    part.drop_stream()
-                    failure = failure or errors.InternalError("the server ended the stream early", method=method)
-                except grpc.RpcError as e:
-                    part.pending = False
-                    part.drop_stream()
-                    if self._timed_out:
-                        failure = failure or errors.DeadlineExceededError(
-                            f"no response within {self._timeout} s", method=method)
-                    else:
-                        failure = failure or errors.from_rpc_error(e, method)
-        finally:
-            self._inflight_since = None
+        for part in self._parts:  # every part answers before anything is raised
+            try:
+                responses.append(next(part.call))
+                part.sent_at = None
+            except (StopIteration, grpc.RpcError) as e:
+                part.sent_at = None
+                timed_out = part.timed_out
+                part.drop_stream()
+                if failure is not None:
+                    continue
+                if isinstance(e, StopIteration):
+                    failure = errors.InternalError("the server ended the stream early", method=method)
+                elif timed_out:
+                    failure = errors.DeadlineExceededError(f"no response within {part.conn.timeout} s", method=method)
+                else:
+                    failure = errors.from_rpc_error(e, method)
         if failure is not None:
             raise failure
         return responses
 
     def _start_watch(self):
-        if self._watch is not None:
-            return
-        self._watch = threading.Thread(target=_watchdog, args=(self._watch_stop, min(1.0, self._timeout / 4),
-                                                                weakref.ref(self)),
-                                       name="atom-vector-watchdog", daemon=True)
-        self._watch.start()
+        if self._watch is None:
+            self._watch = threading.Thread(target=_watchdog, args=(self._watch_stop, weakref.ref(self)),
+                                           name="atom-vector-watchdog", daemon=True)
+            self._watch.start()
 
     def _result(self, responses, reset):
         n, d = self.num_envs, self.observation_size
@@ -759,18 +754,20 @@ class AtomVectorEnv(_VectorEnvBase):
                 part.conn.close()
 
 
-def _watchdog(stop, interval, env_ref):
-    """Cancels the streams of a round trip that takes longer than the timeout (holds the env
-    weakly: a forgotten env is still collected and closed)."""
+def _watchdog(stop, env_ref):
+    """Cancels a stream whose round trip takes longer than its connection's timeout (holds the
+    env weakly: a forgotten env is still collected and closed)."""
+    interval = 0.05
     while not stop.wait(interval):
         env = env_ref()
         if env is None:
             return
-        since = env._inflight_since
-        if since is not None and time.monotonic() - since > env._timeout:
-            env._timed_out = True
-            for part in list(env._parts):
-                call = part.call
-                if call is not None:
-                    call.cancel()
+        now = time.monotonic()
+        parts = list(env._parts)
         del env
+        interval = min([1.0] + [p.conn.timeout / 4 for p in parts])
+        for part in parts:
+            sent_at, call = part.sent_at, part.call
+            if sent_at is not None and call is not None and now - sent_at > part.conn.timeout:
+                part.timed_out = True
+                call.cancel()

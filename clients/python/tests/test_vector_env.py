@@ -470,3 +470,87 @@ def test_without_gymnasium_make_vector_env_is_the_entry_point(address, monkeypat
     with registration.make_vector_env(num_envs=2, scenario="doorway") as envs:
         assert isinstance(envs, AtomVectorEnv) and envs.env_spec.scenario == "doorway" and envs.num_envs == 2
         assert envs.unwrapped is envs and envs.spec is None
+
+
+class _SlowService:
+    """A stand-in EnvService (Python gRPC) whose steps never answer in time."""
+
+    def __init__(self):
+        import threading
+        from atom_gym import _proto
+        self.pb = _proto.env_pb2
+        self.release = threading.Event()
+
+    def _tensor(self, t, dtype, shape, fill=0):
+        itemsize = {1: 4, 2: 8, 3: 1, 4: 4}[dtype]
+        t.dtype = dtype
+        t.shape.extend(shape)
+        t.data = bytes([fill]) * (int(np.prod(shape)) * itemsize)
+
+    def CreateVectorEnv(self, request, context):
+        pb = self.pb
+        r = pb.CreateVectorEnvResponse(vector_env_id="v1", num_envs=request.num_envs,
+                                       autoreset_mode=pb.AUTORESET_MODE_NEXT_STEP)
+        for box, n in ((r.single_observation_space, 3), (r.spec.observation_space, 3), (r.spec.action_space, 2)):
+            box.shape.append(n)
+            box.dtype = pb.DTYPE_FLOAT32
+            box.low.extend([-1.0] * n)
+            box.high.extend([1.0] * n)
+        r.spec.scenario = "stand-in"
+        return r
+
+    def VectorReset(self, request, context):
+        pb, n = self.pb, 2
+        r = pb.VectorResetResponse(vector_env_id="v1")
+        b = r.batch
+        b.num_envs = n
+        self._tensor(b.observations, pb.DTYPE_FLOAT32, (n, 3))
+        self._tensor(b.rewards, pb.DTYPE_FLOAT64, (n,))
+        for name in ("terminated", "truncated", "reached_goal", "autoreset"):
+            self._tensor(getattr(b, name), pb.DTYPE_UINT8, (n,))
+        for name in ("round", "step", "collisions"):
+            self._tensor(getattr(b, name), pb.DTYPE_INT32, (n,))
+        return r
+
+    def VectorStep(self, request, context):
+        self.release.wait(10)
+        return self.pb.VectorStepResponse()
+
+    def VectorStepStream(self, request_iterator, context):
+        for _ in request_iterator:
+            self.release.wait(10)
+            yield self.pb.VectorStepResponse()
+
+    def CloseVectorEnv(self, request, context):
+        return self.pb.CloseVectorEnvResponse()
+
+
+@pytest.fixture
+def slow_server():
+    import concurrent.futures
+    import grpc
+    from atom_gym import _proto
+    service = _SlowService()
+    server = grpc.server(concurrent.futures.ThreadPoolExecutor(max_workers=4))
+    handlers = {name: getattr(service, name) for name in ("CreateVectorEnv", "VectorReset", "VectorStep",
+                                                           "VectorStepStream", "CloseVectorEnv")}
+    servicer = type("Servicer", (_proto.env_pb2_grpc.EnvServiceServicer,), {
+        k: (lambda f: lambda self, request, context: f(request, context))(v) for k, v in handlers.items()})()
+    _proto.env_pb2_grpc.add_EnvServiceServicer_to_server(servicer, server)
+    port = server.add_insecure_port("127.0.0.1:0")
+    server.start()
+    yield f"127.0.0.1:{port}"
+    service.release.set()
+    server.stop(0)
+
+
+@pytest.mark.parametrize("transport", ["stream", "unary"])
+def test_a_round_trip_past_the_timeout_is_deadline_exceeded(slow_server, transport):
+    import time
+    with AtomVectorEnv(slow_server, "stand-in", num_envs=2, timeout=0.4, transport=transport) as envs:
+        obs, infos = envs.reset()
+        assert obs.shape == (2, 3) and (infos["step"] == 0).all()
+        start = time.monotonic()
+        with pytest.raises(atom_gym.DeadlineExceededError):
+            envs.step(np.zeros((2, 2)))
+        assert 0.3 < time.monotonic() - start < 3.0
