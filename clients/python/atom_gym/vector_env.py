@@ -359,11 +359,10 @@ class _Part:
         call, self.call = self.call, None
         self.requests.put(_END)
         self.requests = None
-        if drain and self.sent_at is None:
+        if drain and self.sent_at is None:  # let the server end the stream (bounded wait)
             try:
-                for _ in call:
-                    pass
-            except grpc.RpcError:
+                call.exception(timeout=min(self.conn.timeout, 5.0))
+            except (grpc.FutureTimeoutError, grpc.FutureCancelledError):
                 pass
         call.cancel()
         self.sent_at = None

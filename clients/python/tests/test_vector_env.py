@@ -89,6 +89,10 @@ def test_spaces_shapes_and_dtypes(address, env):
         envs.step([[0.5, 0.0]] * 4)
         envs.step(np.zeros((4, 2), dtype=np.int64))
     assert envs.closed
+    with AtomVectorEnv(address, "exchange", num_envs=2, copy=False) as envs:  # views of the received buffers
+        obs, _ = envs.reset(seed=0)
+        obs2, rewards, *_ = envs.step(np.zeros((2, 2)))
+        assert not obs.flags.writeable and not rewards.flags.writeable and obs2.shape == obs.shape
 
 
 def _compare_step(vec_out, singles, last_done, actions, mode):
