@@ -4,6 +4,7 @@ add_library(atom_bench_lib
   experiment.cc
   output.cc
   policies.cc
+  mlp_policy.cc
   summary.cc
   dataset_mode.cc
 )

@@ -95,7 +95,7 @@ absl::StatusOr<std::vector<RunResult>> RunExperiment(const ExperimentConfig& con
       return absl::InvalidArgumentError(absl::StrCat("--predictors: unknown predictor '", p,
                                                      "' (atom, game_static, cv, sf, none)"));
     }
-    if (p == "none" && config.planner != "go_to_goal") {
+    if (p == "none" && PolicyNeedsPredictor(config.planner)) {
       return absl::InvalidArgumentError("--predictors none: the planner plans on predictions; use --planner go_to_goal");
     }
   }

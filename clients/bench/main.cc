@@ -3,7 +3,7 @@
 // pedestrians (ETH/UCY).
 //
 //   atom-bench --scenario exchange|corridor|doorway|all|PATH [--predictors atom,game_static,cv,sf]
-//              [--planner sampling_mpc|go_to_goal] [--seeds K] [--seed S] [--rounds N] [--jobs J]
+//              [--planner sampling_mpc|go_to_goal|mlp [--mlp-weights FILE]] [--seeds K] [--seed S] [--rounds N] [--jobs J]
 //              [--out DIR] [--no-plots] [--server ADDR [--auth-token-file F] [--tls-ca F]]
 //              [--render DIR [--render-rounds first,middle,last] [--render-width PX]]
 //   atom-bench --dataset DIR [--predictors cv,sf,atom] [--goals heading,track_end]
@@ -15,6 +15,9 @@
 // prediction, θ̂), DIR/rounds.jsonl, and PNG plots (clients/bench/plots.py, matplotlib) —
 // all written atomically. --server runs the same loop through atomd's services (the metrics are
 // byte-identical); --render draws the frames of chosen rounds (clients/bench/render_frames.h).
+// --planner mlp runs a trained policy (clients/python/examples/train_ppo.py exports it;
+// clients/bench/mlp_policy.h) with the predictor its weights name ("none" if it was trained
+// without predictions).
 // Exit status: 0 on success, 1 on a run error, 2 on bad arguments.
 #include <unistd.h>
 
@@ -37,6 +40,7 @@
 #include "absl/strings/str_split.h"
 #include "clients/bench/dataset_mode.h"
 #include "clients/bench/experiment.h"
+#include "clients/bench/mlp_policy.h"
 #include "clients/bench/output.h"
 #include "clients/bench/remote_parts.h"
 #include "clients/bench/render_frames.h"
@@ -51,6 +55,8 @@ struct Args {
   std::string scenario = "all";
   std::string predictors = "atom,game_static,cv,sf";
   std::string planner = "sampling_mpc";
+  bool predictors_given = false;
+  std::string mlp_weights;
   int seeds = 1;
   std::uint64_t seed = 0;
   int rounds = 0;
@@ -155,6 +161,30 @@ int RunClosedLoop(const Args& args) {
   config.scenarios = args.scenario == "all" ? env::BuiltinScenarioNames() : std::vector<std::string>{args.scenario};
   config.predictors = SplitList(args.predictors);
   config.planner = args.planner;
+  if (args.planner == "mlp") {
+    if (args.mlp_weights.empty()) {
+      std::cerr << "atom-bench: --planner mlp needs --mlp-weights FILE\n";
+      return 2;
+    }
+    absl::StatusOr<MlpWeights> weights = LoadMlpWeights(args.mlp_weights);
+    if (!weights.ok()) {
+      std::cerr << "atom-bench: --mlp-weights: " << weights.status().message() << "\n";
+      return 2;
+    }
+    const std::string needed = weights->predictor.empty() ? "none" : weights->predictor;
+    if (!args.predictors_given) {
+      config.predictors = {needed};
+    } else if (!weights->predictor.empty() && config.predictors != std::vector<std::string>{needed}) {
+      std::cerr << "atom-bench: --mlp-weights " << args.mlp_weights << " was trained with '" << needed
+                << "' predictions: run it with --predictors " << needed << " (or leave --predictors out)\n";
+      return 2;
+    }
+    if (weights->prediction_horizon > 0) config.horizon = weights->prediction_horizon;
+    config.planner = absl::StrCat("mlp:", args.mlp_weights);
+  } else if (!args.mlp_weights.empty()) {
+    std::cerr << "atom-bench: --mlp-weights applies to --planner mlp\n";
+    return 2;
+  }
   config.seeds = args.seeds;
   config.first_seed = args.seed;
   config.rounds = args.rounds;
@@ -252,7 +282,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--predictors", args.predictors, "comma-separated: atom, game_static, cv, sf (none: no predictor)")
       ->capture_default_str();
-  app.add_option("--planner", args.planner, "robot planner: sampling_mpc or go_to_goal")->capture_default_str();
+  app.add_option("--planner", args.planner, "robot planner: sampling_mpc, go_to_goal or mlp (a trained policy)")
+      ->capture_default_str();
+  app.add_option("--mlp-weights", args.mlp_weights, "--planner mlp: the policy's JSON weights (train_ppo.py)")
+      ->check(CLI::ExistingFile);
   app.add_option("--seeds", args.seeds, "runs per scenario and predictor (seeds S, S+1, ...)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
@@ -288,6 +321,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
+  args.predictors_given = app.count("--predictors") > 0;
   if (!args.dataset.empty()) {
     if (!args.server.empty() || !args.render.empty()) {
       std::cerr << "atom-bench: --server and --render apply to the closed loop, not to --dataset\n";

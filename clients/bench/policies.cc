@@ -1,6 +1,7 @@
 #include "clients/bench/policies.h"
 
 #include "absl/strings/str_cat.h"
+#include "clients/bench/mlp_policy.h"
 
 namespace atom::bench {
 
@@ -33,8 +34,15 @@ absl::StatusOr<std::unique_ptr<RobotPolicy>> MakePolicy(std::string_view kind, s
     if (!planner.ok()) return planner.status();
     return std::unique_ptr<RobotPolicy>(std::make_unique<PlannerPolicy>(*std::move(planner), scene));
   }
-  return absl::InvalidArgumentError(
-      absl::StrCat("--planner: unknown planner '", std::string(kind), "' (available: sampling_mpc, go_to_goal)"));
+  if (const std::string_view path = MlpWeightsPath(kind); !path.empty()) {
+    absl::StatusOr<MlpWeights> weights = LoadMlpWeights(std::string(path));
+    if (!weights.ok()) return weights.status();
+    return std::unique_ptr<RobotPolicy>(std::make_unique<MlpPolicy>(*std::move(weights)));
+  }
+  return absl::InvalidArgumentError(absl::StrCat("--planner: unknown planner '", std::string(kind),
+                                                 "' (available: sampling_mpc, go_to_goal, mlp with --mlp-weights)"));
 }
+
+bool PolicyNeedsPredictor(std::string_view kind) { return kind == "sampling_mpc"; }
 
 }  // namespace atom::bench

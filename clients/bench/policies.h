@@ -34,9 +34,15 @@ class PlannerPolicy : public RobotPolicy {
 // defaults otherwise.
 SamplingMpcParams BenchMpcParams(std::string_view scenario);
 
-// "go_to_goal" (no predictor needed) or "sampling_mpc" (SamplingMpcPlanner with the paper's parameters
-// for a built-in scenario name, the library defaults otherwise).
+// "go_to_goal" (no predictor needed), "sampling_mpc" (SamplingMpcPlanner with the paper's parameters
+// for a built-in scenario name, the library defaults otherwise), or "mlp:FILE" (a trained MLP
+// policy, clients/bench/mlp_policy.h; FILE is its JSON weights, loaded and validated here).
 absl::StatusOr<std::unique_ptr<RobotPolicy>> MakePolicy(std::string_view kind, std::string_view scenario,
                                                         const SceneSpec& scene);
+
+// Whether the planner can only act on predictions (sampling_mpc); go_to_goal and mlp run with
+// the predictor "none" (an mlp trained on prediction-augmented observations checks for its
+// predictor when it acts).
+bool PolicyNeedsPredictor(std::string_view kind);
 
 }  // namespace atom::bench
