@@ -121,11 +121,13 @@ def main():
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--actions", choices=("zero", "random"), default="random")
     parser.add_argument("--transport", choices=("stream", "unary", "both"), default="stream")
-    parser.add_argument("--threads", type=int, default=0, help="threads per vector env on the server")
+    parser.add_argument("--threads", default="0",
+                        help="comma-separated threads per vector env on the server (0 = its default, 1)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--profile", action="store_true", help="cProfile the largest vector run")
     args = parser.parse_args()
     sizes = [int(s) for s in args.envs.split(",") if s.strip()]
+    thread_counts = [int(s) for s in args.threads.split(",") if s.strip()]
     transports = ("stream", "unary") if args.transport == "both" else (args.transport,)
 
     server = None
@@ -138,22 +140,24 @@ def main():
             extra += ["--max-envs", str(max(sizes) + 16)]
         server = LocalServer(args.atomd, extra).start()
         address = server.address
-    configs = [("AtomEnv", 1, None)] + [("AtomVectorEnv", n, t) for t in transports for n in sizes]
+    configs = [("AtomEnv", 1, None, None)] + [("AtomVectorEnv", n, t, k) for k in thread_counts for t in transports
+                                              for n in sizes]
     results = {c: [] for c in configs}
     meter = Meter(server.process.pid if server is not None else None)
     profile = cProfile.Profile() if args.profile else None
-    largest = ("AtomVectorEnv", max(sizes), transports[0])
+    largest = ("AtomVectorEnv", max(sizes), transports[0], thread_counts[0])
     try:
         for r in range(args.repeats):
             for config in configs:
-                kind, n, transport = config
+                kind, n, transport, threads = config
                 if kind == "AtomEnv":
                     result = run_single(address, args.scenario, args.seconds, args.actions, args.seed, meter)
                 else:
                     result = run_vector(address, args.scenario, n, args.seconds, args.actions, args.seed, transport,
-                                        args.threads, meter, profile if config == largest and r == 0 else None)
+                                        threads, meter, profile if config == largest and r == 0 else None)
                 results[config].append(result)
                 print(f"  repeat {r + 1}/{args.repeats} {kind:13s} N={n:<4d} {transport or '':6s} "
+                      f"threads={threads if threads is not None else '-'} "
                       f"{result[0]:12,.0f} env-steps/s", file=sys.stderr, flush=True)
     finally:
         if server is not None:
@@ -167,17 +171,19 @@ def main():
     print(f"\nscenario {args.scenario}, {args.actions} actions, {args.repeats} × {args.seconds:g} s, medians; "
           f"server {'started here' if server else address}, {os.cpu_count()} CPUs, "
           f"load average {os.getloadavg()[0]:.1f}")
-    print(f"| {'client':<14} | {'N':>4} | {'transport':<9} | {'env-steps/s':>12} | {'× AtomEnv':>9} "
+    print(f"| {'client':<14} | {'N':>4} | {'transport':<9} | {'threads':>7} | {'env-steps/s':>12} | {'× AtomEnv':>9} "
           f"| {'client CPU µs/env-step':>22} | {'server CPU µs/env-step':>22} |")
-    print(f"|{'-' * 16}|{'-' * 5}:|{'-' * 11}|{'-' * 13}:|{'-' * 10}:|{'-' * 23}:|{'-' * 23}:|")
+    print(f"|{'-' * 16}|{'-' * 5}:|{'-' * 11}|{'-' * 8}:|{'-' * 13}:|{'-' * 10}:|{'-' * 23}:|{'-' * 23}:|")
     for config in configs:
-        kind, n, transport = config
+        kind, n, transport, threads = config
         rate, client, srv = median(config, 0), median(config, 1), median(config, 2)
         srv_text = "n/a" if srv is None else f"{srv:.1f}"
-        print(f"| {kind:<14} | {n:>4} | {transport or 'unary':<9} | {rate:>12,.0f} | {rate / base:>8.1f}× "
+        print(f"| {kind:<14} | {n:>4} | {transport or 'unary':<9} | {'-' if threads is None else threads:>7} "
+              f"| {rate:>12,.0f} | {rate / base:>8.1f}× "
               f"| {client:>22.1f} | {srv_text:>22} |")
     if profile is not None:
-        print(f"\ncProfile of {largest[0]} N={largest[1]} ({largest[2]}), first repeat, by own time:")
+        print(f"\ncProfile of {largest[0]} N={largest[1]} ({largest[2]}, threads={largest[3]}), first repeat, "
+              "by own time:")
         pstats.Stats(profile, stream=sys.stdout).sort_stats("tottime").print_stats(15)
 
 
