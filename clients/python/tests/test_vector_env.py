@@ -6,6 +6,7 @@ import os
 import subprocess
 import sys
 import textwrap
+import time
 
 import numpy as np
 import pytest
@@ -476,14 +477,17 @@ def test_without_gymnasium_make_vector_env_is_the_entry_point(address, monkeypat
         assert envs.unwrapped is envs and envs.spec is None
 
 
-class _SlowService:
-    """A stand-in EnvService (Python gRPC) whose steps never answer in time."""
+class _StandInService:
+    """A stand-in EnvService (Python gRPC) whose steps take `delay` seconds (None: they never
+    answer in time)."""
 
-    def __init__(self):
+    def __init__(self, delay=None):
         import threading
         from atom_gym import _proto
         self.pb = _proto.env_pb2
+        self.delay = delay
         self.release = threading.Event()
+        self.num_envs = 0
 
     def _tensor(self, t, dtype, shape, fill=0):
         itemsize = {1: 4, 2: 8, 3: 1, 4: 4}[dtype]
@@ -491,8 +495,25 @@ class _SlowService:
         t.shape.extend(shape)
         t.data = bytes([fill]) * (int(np.prod(shape)) * itemsize)
 
+    def _batch(self, b):
+        pb, n = self.pb, self.num_envs
+        b.num_envs = n
+        self._tensor(b.observations, pb.DTYPE_FLOAT32, (n, 3))
+        self._tensor(b.rewards, pb.DTYPE_FLOAT64, (n,))
+        for name in ("terminated", "truncated", "reached_goal", "autoreset"):
+            self._tensor(getattr(b, name), pb.DTYPE_UINT8, (n,))
+        for name in ("round", "step", "collisions"):
+            self._tensor(getattr(b, name), pb.DTYPE_INT32, (n,))
+
+    def _wait(self):
+        if self.delay is None:
+            self.release.wait(10)
+        else:
+            time.sleep(self.delay)
+
     def CreateVectorEnv(self, request, context):
         pb = self.pb
+        self.num_envs = request.num_envs
         r = pb.CreateVectorEnvResponse(vector_env_id="v1", num_envs=request.num_envs,
                                        autoreset_mode=pb.AUTORESET_MODE_NEXT_STEP)
         for box, n in ((r.single_observation_space, 3), (r.spec.observation_space, 3), (r.spec.action_space, 2)):
@@ -504,57 +525,70 @@ class _SlowService:
         return r
 
     def VectorReset(self, request, context):
-        pb, n = self.pb, 2
-        r = pb.VectorResetResponse(vector_env_id="v1")
-        b = r.batch
-        b.num_envs = n
-        self._tensor(b.observations, pb.DTYPE_FLOAT32, (n, 3))
-        self._tensor(b.rewards, pb.DTYPE_FLOAT64, (n,))
-        for name in ("terminated", "truncated", "reached_goal", "autoreset"):
-            self._tensor(getattr(b, name), pb.DTYPE_UINT8, (n,))
-        for name in ("round", "step", "collisions"):
-            self._tensor(getattr(b, name), pb.DTYPE_INT32, (n,))
+        r = self.pb.VectorResetResponse(vector_env_id="v1")
+        self._batch(r.batch)
         return r
 
     def VectorStep(self, request, context):
-        self.release.wait(10)
-        return self.pb.VectorStepResponse()
+        self._wait()
+        r = self.pb.VectorStepResponse(vector_env_id="v1")
+        self._batch(r.batch)
+        return r
 
     def VectorStepStream(self, request_iterator, context):
-        for _ in request_iterator:
-            self.release.wait(10)
-            yield self.pb.VectorStepResponse()
+        for request in request_iterator:
+            yield self.VectorStep(request, context)
 
     def CloseVectorEnv(self, request, context):
         return self.pb.CloseVectorEnvResponse()
 
 
 @pytest.fixture
-def slow_server():
+def stand_in_server():
+    """A factory: stand_in_server(delay) starts a stand-in server and returns its address."""
     import concurrent.futures
     import grpc
     from atom_gym import _proto
-    service = _SlowService()
-    server = grpc.server(concurrent.futures.ThreadPoolExecutor(max_workers=4))
-    handlers = {name: getattr(service, name) for name in ("CreateVectorEnv", "VectorReset", "VectorStep",
-                                                           "VectorStepStream", "CloseVectorEnv")}
-    servicer = type("Servicer", (_proto.env_pb2_grpc.EnvServiceServicer,), {
-        k: (lambda f: lambda self, request, context: f(request, context))(v) for k, v in handlers.items()})()
-    _proto.env_pb2_grpc.add_EnvServiceServicer_to_server(servicer, server)
-    port = server.add_insecure_port("127.0.0.1:0")
-    server.start()
-    yield f"127.0.0.1:{port}"
-    service.release.set()
-    server.stop(0)
+    started = []
+
+    def start(delay=None):
+        service = _StandInService(delay)
+        server = grpc.server(concurrent.futures.ThreadPoolExecutor(max_workers=4))
+        servicer = type("Servicer", (_proto.env_pb2_grpc.EnvServiceServicer,), {
+            name: (lambda f: lambda self, request, context: f(request, context))(getattr(service, name))
+            for name in ("CreateVectorEnv", "VectorReset", "VectorStep", "VectorStepStream", "CloseVectorEnv")})()
+        _proto.env_pb2_grpc.add_EnvServiceServicer_to_server(servicer, server)
+        port = server.add_insecure_port("127.0.0.1:0")
+        server.start()
+        started.append((service, server))
+        return f"127.0.0.1:{port}"
+
+    yield start
+    for service, server in started:
+        service.release.set()
+        server.stop(0)
 
 
 @pytest.mark.parametrize("transport", ["stream", "unary"])
-def test_a_round_trip_past_the_timeout_is_deadline_exceeded(slow_server, transport):
-    import time
-    with AtomVectorEnv(slow_server, "stand-in", num_envs=2, timeout=0.4, transport=transport) as envs:
+def test_a_round_trip_past_the_timeout_is_deadline_exceeded(stand_in_server, transport):
+    with AtomVectorEnv(stand_in_server(), "stand-in", num_envs=2, timeout=0.4, transport=transport) as envs:
         obs, infos = envs.reset()
         assert obs.shape == (2, 3) and (infos["step"] == 0).all()
         start = time.monotonic()
         with pytest.raises(atom_gym.DeadlineExceededError):
             envs.step(np.zeros((2, 2)))
         assert 0.3 < time.monotonic() - start < 3.0
+
+
+@pytest.mark.parametrize("transport", ["stream", "unary"])
+def test_parts_are_stepped_concurrently(stand_in_server, transport):
+    delay = 0.3
+    addresses = [stand_in_server(delay), stand_in_server(delay), stand_in_server(delay)]
+    with AtomVectorEnv(addresses, "stand-in", num_envs=6, transport=transport) as envs:
+        envs.reset()
+        envs.step(np.zeros((6, 2)))  # the streams open
+        start = time.monotonic()
+        obs, *_ = envs.step(np.zeros((6, 2)))
+        elapsed = time.monotonic() - start
+        assert obs.shape == (6, 3)
+        assert delay <= elapsed < 2 * delay, elapsed  # one after the other would take 3 × delay
