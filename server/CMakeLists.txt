@@ -5,6 +5,7 @@ add_library(atom_server
   atom_server.cc
   convert_common.cc
   env_convert.cc
+  vector_convert.cc
   env_service.cc
   log.cc
   planner_convert.cc
@@ -17,7 +18,8 @@ add_library(atom_server
 target_include_directories(atom_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(atom_server
   PUBLIC atom atom_env atom_render atom_services_proto gRPC::grpc++ absl::status absl::statusor absl::time
-  PRIVATE atom_warnings gRPC::grpc++_reflection nlohmann_json::nlohmann_json absl::strings absl::str_format)
+  PRIVATE atom_warnings gRPC::grpc++_reflection nlohmann_json::nlohmann_json absl::strings absl::str_format
+          absl::cleanup)
 
 add_executable(atomd main.cc)
 target_link_libraries(atomd PRIVATE atom_server atom_warnings CLI11::CLI11 absl::strings)

@@ -26,6 +26,12 @@ absl::Status CheckOptions(const ServerOptions& o) {
   if (o.max_queue < 1) return absl::InvalidArgumentError("--max-queue: must be >= 1");
   if (o.max_envs < 1) return absl::InvalidArgumentError("--max-envs: must be >= 1");
   if (o.max_sessions < 1) return absl::InvalidArgumentError("--max-sessions: must be >= 1");
+  if (o.max_vector_envs < 1 || o.max_vector_envs > env::kMaxVectorEnvs) {
+    return absl::InvalidArgumentError(absl::StrCat("--max-vector-envs: must be in 1..", env::kMaxVectorEnvs));
+  }
+  if (o.max_vector_threads < 1 || o.max_vector_threads > 64) {
+    return absl::InvalidArgumentError("--max-vector-threads: must be in 1..64");
+  }
   if (o.idle_timeout < absl::ZeroDuration()) return absl::InvalidArgumentError("--idle-timeout: must be >= 0");
   if (o.max_message_bytes < 4096) return absl::InvalidArgumentError("--max-message-bytes: must be >= 4096");
   if (o.max_scenario_bytes < 1) return absl::InvalidArgumentError("--max-scenario-bytes: must be >= 1");
@@ -163,6 +169,7 @@ void Server::Wait() {
 ServerStats Server::stats() const {
   ServerStats s;
   s.envs = env_service_->size();
+  s.env_slots = env_service_->slots_in_use();
   s.sessions = predictor_service_->size();
   s.in_flight = core_->in_flight.load();
   s.session_bytes = predictor_service_->reserved_bytes();

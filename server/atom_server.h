@@ -44,7 +44,8 @@ class PredictorServiceImpl;
 class PlannerServiceImpl;
 
 struct ServerStats {
-  int envs = 0;
+  int envs = 0;       // single envs
+  int env_slots = 0;  // of --max-envs: envs plus every vector env's sub-envs
   int sessions = 0;
   std::int64_t in_flight = 0;  // calls whose work is queued or running
   std::int64_t session_bytes = 0;

@@ -21,6 +21,7 @@
 #include "env/env.h"
 #include "env/render.h"
 #include "env/scenario.h"
+#include "env/vector_env.h"
 
 namespace atom::server {
 
@@ -29,6 +30,8 @@ struct ConvertLimits {
   std::int64_t max_scenario_bytes = 256 << 10;
   int max_predictor_threads = 4;
   int max_label_bytes = 128;
+  int max_vector_envs = 256;    // largest num_envs of a vector env
+  int max_vector_threads = 2;   // largest CreateVectorEnvRequest.threads
 };
 
 // Obstacles of a scene or plan: at most this many corners in total (polygon vertices + 4 per
@@ -46,6 +49,24 @@ inline constexpr int kMaxPlanHumans = 64;
 absl::Status CheckFinite(const google::protobuf::Message& message);
 // InvalidArgument if a free-text label is too long.
 absl::Status CheckLabel(std::string_view field, const std::string& label, const ConvertLimits& limits);
+
+// --- vector environments (server/vector_convert.cc) ------------------------------------------
+
+// The scenario oneof of a CreateVectorEnvRequest, as ScenarioFromRequest reads it.
+absl::StatusOr<env::ScenarioSpec> ScenarioFromVectorRequest(const v1::CreateVectorEnvRequest& request,
+                                                            const ConvertLimits& limits);
+// num_envs, autoreset_mode, threads, predictor and horizon, checked against the limits.
+absl::StatusOr<env::VectorEnvOptions> VectorEnvOptionsFromProto(const v1::CreateVectorEnvRequest& request,
+                                                                const ConvertLimits& limits);
+v1::AutoresetMode AutoresetModeToProto(env::AutoresetMode mode);
+// Decodes VectorStepRequest.actions (float32 or float64, shape [num_envs, 2], exact size) into
+// `out` (resized to 2·num_envs; no allocation once it has that size). Finiteness is checked by
+// VectorEnv::Step, which names the env.
+absl::Status ActionsFromTensor(const v1::Tensor& tensor, int num_envs, std::vector<double>* out);
+// The batch as little-endian Tensors (the final_* fields only in same-step mode).
+void VectorBatchToProto(const env::VectorBatch& batch, env::AutoresetMode mode, v1::VectorBatch* proto);
+// Upper bound of a VectorBatch message's serialised size (for the message-size limit).
+std::int64_t VectorBatchBytes(int num_envs, int observation_size, env::AutoresetMode mode);
 
 // --- shared value types ---------------------------------------------------------------------
 

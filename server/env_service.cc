@@ -3,6 +3,7 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
+#include "absl/cleanup/cleanup.h"
 #include "absl/strings/str_format.h"
 #include "env/scenario_loader.h"
 
@@ -40,7 +41,11 @@ constexpr std::int64_t kRenderResponseOverhead = 1024;
 }  // namespace
 
 EnvServiceImpl::EnvServiceImpl(ServerCore& core, PredictorServiceImpl& predictors)
-    : core_(core), predictors_(predictors), envs_("env", "env_id", core.options.max_envs) {
+    : core_(core),
+      predictors_(predictors),
+      envs_("env", "env_id", core.options.max_envs),
+      vector_envs_("venv", "vector_env_id", core.options.max_envs),
+      slots_(core.options.max_envs) {
   for (const std::string& name : env::BuiltinScenarioNames()) {
     absl::StatusOr<env::ScenarioSpec> spec = env::LoadScenario(name);
     if (!spec.ok()) continue;  // a broken built-in is reported by CreateEnv
@@ -109,7 +114,11 @@ absl::Status EnvServiceImpl::DoCreate(const grpc::CallbackServerContext* context
                                       v1::CreateEnvResponse* response) {
   if (absl::Status s = CheckFinite(request); !s.ok()) return s;
   if (absl::Status s = CheckLabel("client_label", request.client_label(), core_.limits); !s.ok()) return s;
-  if (absl::Status s = envs_.CheckCapacity(); !s.ok()) return s;  // before the expensive part
+  if (absl::Status s = slots_.Take(1); !s.ok()) return s;  // before the expensive part
+  bool keep_slot = false;
+  absl::Cleanup give_back = [&] {
+    if (!keep_slot) slots_.Give(1);
+  };
   absl::StatusOr<env::ScenarioSpec> scenario = ScenarioFromRequest(request, core_.limits);
   if (!scenario.ok()) return scenario.status();
   absl::StatusOr<env::Env> env = env::Env::Create(*std::move(scenario));
@@ -124,6 +133,7 @@ absl::Status EnvServiceImpl::DoCreate(const grpc::CallbackServerContext* context
   EnvSpecToProto(spec, state.env.Scenario(), &spec_proto);
   absl::StatusOr<Registry<EnvState>::EntryPtr> entry = envs_.Add(std::move(state), request.client_label());
   if (!entry.ok()) return entry.status();
+  keep_slot = true;
   response->set_env_id((*entry)->id);
   *response->mutable_spec() = std::move(spec_proto);
   core_.log.Info("env_created", {{"env_id", (*entry)->id},
@@ -186,6 +196,7 @@ absl::Status EnvServiceImpl::DoClose(const v1::CloseEnvRequest& request, v1::Clo
   absl::StatusOr<Registry<EnvState>::EntryPtr> entry = envs_.Remove(request.env_id());
   if (!entry.ok()) return entry.status();
   // Remove() marked it closed under its mutex: no call is using it any more.
+  slots_.Give(1);
   response->set_steps((*entry)->value.steps);
   core_.log.Info("env_closed", {{"env_id", (*entry)->id},
                                 {"reason", std::string("client")},
@@ -278,6 +289,7 @@ absl::Status EnvServiceImpl::DoRender(const v1::RenderRequest& request, v1::Rend
 
 void EnvServiceImpl::ReclaimIdle(std::int64_t timeout_ns) {
   for (const auto& entry : envs_.TakeIdle(timeout_ns)) {
+    slots_.Give(1);
     core_.log.Info("env_reclaimed",
                    {{"env_id", entry->id},
                     {"reason", std::string("idle")},
@@ -285,14 +297,206 @@ void EnvServiceImpl::ReclaimIdle(std::int64_t timeout_ns) {
                     {"steps", static_cast<std::int64_t>(entry->value.steps)},
                     {"open_envs", static_cast<std::int64_t>(envs_.size())}});
   }
+  for (const auto& entry : vector_envs_.TakeIdle(timeout_ns)) {
+    slots_.Give(entry->value.vector.num_envs());
+    core_.log.Info("vector_env_reclaimed",
+                   {{"vector_env_id", entry->id},
+                    {"reason", std::string("idle")},
+                    {"idle_s", static_cast<double>(MonotonicNanos() - entry->last_used_ns.load()) * 1e-9},
+                    {"steps", static_cast<std::int64_t>(entry->value.steps)},
+                    {"env_slots_in_use", static_cast<std::int64_t>(slots_.used())}});
+  }
 }
 
 void EnvServiceImpl::CloseAll() {
+  for (const auto& entry : vector_envs_.TakeAll()) {
+    slots_.Give(entry->value.vector.num_envs());
+    core_.log.Info("vector_env_closed", {{"vector_env_id", entry->id},
+                                         {"reason", std::string("shutdown")},
+                                         {"steps", static_cast<std::int64_t>(entry->value.steps)}});
+  }
   for (const auto& entry : envs_.TakeAll()) {
+    slots_.Give(1);
     core_.log.Info("env_closed", {{"env_id", entry->id},
                                   {"reason", std::string("shutdown")},
                                   {"steps", static_cast<std::int64_t>(entry->value.steps)}});
   }
+}
+
+// --- vector environments ---------------------------------------------------------------------
+
+absl::Status EnvServiceImpl::SlotBudget::Take(int count) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (used_ + count > max_) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "too many open envs: ", count == 1 ? "1 more" : absl::StrCat(count, " more (a vector env counts each sub-env)"),
+        " would exceed the server's limit of ", max_, " (--max-envs; ", used_,
+        " in use): close some, or wait for idle ones to be reclaimed"));
+  }
+  used_ += count;
+  return absl::OkStatus();
+}
+
+void EnvServiceImpl::SlotBudget::Give(int count) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  used_ -= count;
+}
+
+int EnvServiceImpl::SlotBudget::used() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return used_;
+}
+
+int EnvServiceImpl::slots_in_use() const { return slots_.used(); }
+
+grpc::ServerUnaryReactor* EnvServiceImpl::CreateVectorEnv(grpc::CallbackServerContext* context,
+                                                          const v1::CreateVectorEnvRequest* request,
+                                                          v1::CreateVectorEnvResponse* response) {
+  return RunUnary(core_, context, "EnvService/CreateVectorEnv",
+                  [this, context, request, response] { return DoCreateVector(context, *request, response); });
+}
+
+grpc::ServerUnaryReactor* EnvServiceImpl::VectorReset(grpc::CallbackServerContext* context,
+                                                      const v1::VectorResetRequest* request,
+                                                      v1::VectorResetResponse* response) {
+  return RunUnary(core_, context, "EnvService/VectorReset",
+                  [this, request, response] { return DoVectorReset(*request, response); });
+}
+
+grpc::ServerUnaryReactor* EnvServiceImpl::VectorStep(grpc::CallbackServerContext* context,
+                                                     const v1::VectorStepRequest* request,
+                                                     v1::VectorStepResponse* response) {
+  return RunUnary(core_, context, "EnvService/VectorStep",
+                  [this, request, response] { return DoVectorStep(*request, response); });
+}
+
+grpc::ServerBidiReactor<v1::VectorStepRequest, v1::VectorStepResponse>* EnvServiceImpl::VectorStepStream(
+    grpc::CallbackServerContext* context) {
+  return new StreamReactor<v1::VectorStepRequest, v1::VectorStepResponse>(
+      core_, context, "EnvService/VectorStepStream",
+      [this](const v1::VectorStepRequest& request, v1::VectorStepResponse* response,
+             std::chrono::steady_clock::time_point) { return DoVectorStep(request, response); });
+}
+
+grpc::ServerUnaryReactor* EnvServiceImpl::CloseVectorEnv(grpc::CallbackServerContext* context,
+                                                         const v1::CloseVectorEnvRequest* request,
+                                                         v1::CloseVectorEnvResponse* response) {
+  return RunUnary(core_, context, "EnvService/CloseVectorEnv",
+                  [this, request, response] { return DoCloseVector(*request, response); });
+}
+
+absl::Status EnvServiceImpl::DoCreateVector(const grpc::CallbackServerContext* context,
+                                            const v1::CreateVectorEnvRequest& request,
+                                            v1::CreateVectorEnvResponse* response) {
+  if (absl::Status s = CheckFinite(request); !s.ok()) return s;
+  if (absl::Status s = CheckLabel("client_label", request.client_label(), core_.limits); !s.ok()) return s;
+  absl::StatusOr<env::VectorEnvOptions> options = VectorEnvOptionsFromProto(request, core_.limits);
+  if (!options.ok()) return options.status();
+  if (absl::Status s = slots_.Take(options->num_envs); !s.ok()) return s;  // before the expensive part
+  bool keep_slots = false;
+  absl::Cleanup give_back = [&] {
+    if (!keep_slots) slots_.Give(options->num_envs);
+  };
+  absl::StatusOr<env::ScenarioSpec> scenario = ScenarioFromVectorRequest(request, core_.limits);
+  if (!scenario.ok()) return scenario.status();
+  absl::StatusOr<env::VectorEnv> vector = env::VectorEnv::Create(*scenario, *options);
+  if (!vector.ok()) return vector.status();
+  const std::int64_t batch_bytes =
+      VectorBatchBytes(vector->num_envs(), vector->observation_size(), options->autoreset_mode);
+  if (batch_bytes > core_.options.max_message_bytes) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "num_envs: a batch of ", vector->num_envs(), " observations of ", vector->observation_size(),
+        " floats is about ", batch_bytes, " bytes, more than the server's message limit of ",
+        core_.options.max_message_bytes, " (--max-message-bytes): use fewer envs or a shorter prediction horizon"));
+  }
+  VectorEnvState state{*std::move(vector), std::nullopt};
+  if (request.has_seed()) state.first_seed = request.seed();
+  const env::VectorEnv& v = state.vector;
+  response->set_num_envs(static_cast<std::uint32_t>(v.num_envs()));
+  response->set_autoreset_mode(AutoresetModeToProto(options->autoreset_mode));
+  EnvSpecToProto(v.single_spec(), v.env(0).Scenario(), response->mutable_spec());
+  v1::BoxSpace* space = response->mutable_single_observation_space();
+  *space = response->spec().observation_space();
+  space->set_shape(0, v.observation_size());
+  for (int k = 0; k < v.prediction_size(); ++k) {
+    space->add_low(-std::numeric_limits<double>::infinity());
+    space->add_high(std::numeric_limits<double>::infinity());
+  }
+  if (!options->predictor.empty()) {
+    v1::PredictionLayout* layout = response->mutable_prediction_layout();
+    layout->set_predictor(options->predictor);
+    layout->set_horizon(static_cast<std::uint32_t>(options->prediction_horizon));
+    layout->set_offset(static_cast<std::uint32_t>(v.single_spec().observation_size));
+    for (int a = 0; a < static_cast<int>(v.single_spec().agents.size()); ++a) {
+      if (a != v.single_spec().robot) layout->add_agents(static_cast<std::uint32_t>(a));
+    }
+  }
+  absl::StatusOr<Registry<VectorEnvState>::EntryPtr> entry = vector_envs_.Add(std::move(state), request.client_label());
+  if (!entry.ok()) return entry.status();
+  keep_slots = true;
+  response->set_vector_env_id((*entry)->id);
+  core_.log.Info("vector_env_created", {{"vector_env_id", (*entry)->id},
+                                        {"scenario", response->spec().scenario()},
+                                        {"num_envs", static_cast<std::int64_t>(options->num_envs)},
+                                        {"threads", static_cast<std::int64_t>(options->threads)},
+                                        {"autoreset_mode", std::string(env::AutoresetModeName(options->autoreset_mode))},
+                                        {"predictor", options->predictor},
+                                        {"label", request.client_label()},
+                                        {"peer", context->peer()},
+                                        {"env_slots_in_use", static_cast<std::int64_t>(slots_.used())}});
+  return absl::OkStatus();
+}
+
+absl::Status EnvServiceImpl::DoVectorReset(const v1::VectorResetRequest& request, v1::VectorResetResponse* response) {
+  v1::ResetRequest single;
+  *single.mutable_options() = request.options();
+  absl::StatusOr<env::ResetOptions> options = ResetOptionsFromProto(single);
+  if (!options.ok()) return options.status();
+  absl::StatusOr<Registry<VectorEnvState>::Lease> lease = vector_envs_.Find(request.vector_env_id());
+  if (!lease.ok()) return lease.status();
+  if (absl::Status s = lease->Lock(); !s.ok()) return s;
+  VectorEnvState& state = lease->value();
+  std::optional<std::uint64_t> seed;
+  if (request.has_seed()) {
+    seed = request.seed();
+  } else if (!state.reset_once) {
+    seed = state.first_seed.value_or(0);
+  }
+  absl::StatusOr<const env::VectorBatch*> batch = state.vector.Reset(seed, *options);
+  if (!batch.ok()) return batch.status();
+  state.reset_once = true;
+  response->set_vector_env_id(request.vector_env_id());
+  VectorBatchToProto(**batch, state.vector.options().autoreset_mode, response->mutable_batch());
+  return absl::OkStatus();
+}
+
+absl::Status EnvServiceImpl::DoVectorStep(const v1::VectorStepRequest& request, v1::VectorStepResponse* response) {
+  absl::StatusOr<Registry<VectorEnvState>::Lease> lease = vector_envs_.Find(request.vector_env_id());
+  if (!lease.ok()) return lease.status();
+  if (absl::Status s = lease->Lock(); !s.ok()) return s;
+  VectorEnvState& state = lease->value();
+  if (absl::Status s = ActionsFromTensor(request.actions(), state.vector.num_envs(), &state.actions); !s.ok()) {
+    return s;
+  }
+  absl::StatusOr<const env::VectorBatch*> batch = state.vector.Step(state.actions);
+  if (!batch.ok()) return batch.status();
+  ++state.steps;
+  response->set_vector_env_id(request.vector_env_id());
+  VectorBatchToProto(**batch, state.vector.options().autoreset_mode, response->mutable_batch());
+  return absl::OkStatus();
+}
+
+absl::Status EnvServiceImpl::DoCloseVector(const v1::CloseVectorEnvRequest& request,
+                                           v1::CloseVectorEnvResponse* response) {
+  absl::StatusOr<Registry<VectorEnvState>::EntryPtr> entry = vector_envs_.Remove(request.vector_env_id());
+  if (!entry.ok()) return entry.status();
+  slots_.Give((*entry)->value.vector.num_envs());
+  response->set_steps((*entry)->value.steps);
+  core_.log.Info("vector_env_closed", {{"vector_env_id", (*entry)->id},
+                                       {"reason", std::string("client")},
+                                       {"steps", static_cast<std::int64_t>((*entry)->value.steps)},
+                                       {"env_slots_in_use", static_cast<std::int64_t>(slots_.used())}});
+  return absl::OkStatus();
 }
 
 }  // namespace atom::server

@@ -14,6 +14,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -21,6 +22,7 @@
 #include "atom/v1/env.grpc.pb.h"
 #include "env/env.h"
 #include "env/render.h"
+#include "env/vector_env.h"
 #include "server/predictor_service.h"
 #include "server/registry.h"
 #include "server/service_core.h"
@@ -49,7 +51,22 @@ class EnvServiceImpl final : public v1::EnvService::CallbackService {
   grpc::ServerUnaryReactor* Render(grpc::CallbackServerContext* context, const v1::RenderRequest* request,
                                    v1::RenderResponse* response) override;
 
+  grpc::ServerUnaryReactor* CreateVectorEnv(grpc::CallbackServerContext* context,
+                                            const v1::CreateVectorEnvRequest* request,
+                                            v1::CreateVectorEnvResponse* response) override;
+  grpc::ServerUnaryReactor* VectorReset(grpc::CallbackServerContext* context, const v1::VectorResetRequest* request,
+                                        v1::VectorResetResponse* response) override;
+  grpc::ServerUnaryReactor* VectorStep(grpc::CallbackServerContext* context, const v1::VectorStepRequest* request,
+                                       v1::VectorStepResponse* response) override;
+  grpc::ServerBidiReactor<v1::VectorStepRequest, v1::VectorStepResponse>* VectorStepStream(
+      grpc::CallbackServerContext* context) override;
+  grpc::ServerUnaryReactor* CloseVectorEnv(grpc::CallbackServerContext* context,
+                                           const v1::CloseVectorEnvRequest* request,
+                                           v1::CloseVectorEnvResponse* response) override;
+
   int size() const { return envs_.size(); }
+  // Env slots in use: one per env, N per vector env of N (bounded by --max-envs).
+  int slots_in_use() const;
   // Closes environments idle for at least timeout_ns (one env_reclaimed line each).
   void ReclaimIdle(std::int64_t timeout_ns);
   // Drops every environment (shutdown).
@@ -68,6 +85,35 @@ class EnvServiceImpl final : public v1::EnvService::CallbackService {
     std::vector<Path2> trails{};
   };
 
+  // A vector env (env/vector_env.h). Its calls always run on the worker pool.
+  struct VectorEnvState {
+    env::VectorEnv vector;
+    std::optional<std::uint64_t> first_seed;
+    bool reset_once = false;
+    std::uint64_t steps = 0;
+    std::vector<double> actions{};  // the decoded batch, reused
+  };
+
+  // --max-envs counts envs and vector sub-envs together.
+  class SlotBudget {
+   public:
+    explicit SlotBudget(int max) : max_(max) {}
+    absl::Status Take(int count);  // RESOURCE_EXHAUSTED if fewer than count are free
+    void Give(int count);
+    int used() const;
+
+   private:
+    const int max_;
+    mutable std::mutex mutex_;
+    int used_ = 0;
+  };
+
+  absl::Status DoCreateVector(const grpc::CallbackServerContext* context, const v1::CreateVectorEnvRequest& request,
+                              v1::CreateVectorEnvResponse* response);
+  absl::Status DoVectorReset(const v1::VectorResetRequest& request, v1::VectorResetResponse* response);
+  absl::Status DoVectorStep(const v1::VectorStepRequest& request, v1::VectorStepResponse* response);
+  absl::Status DoCloseVector(const v1::CloseVectorEnvRequest& request, v1::CloseVectorEnvResponse* response);
+
   absl::Status DoCreate(const grpc::CallbackServerContext* context, const v1::CreateEnvRequest& request,
                         v1::CreateEnvResponse* response);
   // may_block as DoStep (a reset rebuilds the Box2D world: as cheap as a few steps).
@@ -81,6 +127,8 @@ class EnvServiceImpl final : public v1::EnvService::CallbackService {
   ServerCore& core_;
   PredictorServiceImpl& predictors_;
   Registry<EnvState> envs_;
+  Registry<VectorEnvState> vector_envs_;
+  SlotBudget slots_;
   v1::ListScenariosResponse scenarios_;  // built once
 };
 

@@ -2,6 +2,7 @@
 // reflection). With no flags it serves the built-in scenarios on 127.0.0.1:50051.
 //
 //   atomd [--listen HOST:PORT] [--workers N] [--max-queue N] [--max-envs N] [--max-sessions N]
+//         [--max-vector-envs N] [--max-vector-threads N]
 //         [--idle-timeout S] [--max-message-bytes B] [--max-scenario-bytes B]
 //         [--max-predictor-threads N] [--max-observe-seconds S] [--max-session-memory-mb MB]
 //         [--tls-cert PEM --tls-key PEM [--tls-client-ca PEM]] [--auth-token-file FILE]
@@ -23,6 +24,7 @@
 
 #include "absl/strings/ascii.h"
 #include "absl/time/time.h"
+#include "env/vector_env.h"
 #include "server/atom_server.h"
 
 namespace {
@@ -59,6 +61,11 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   app.add_option("--max-sessions", options.max_sessions, "open predictor sessions at most")->capture_default_str()
       ->check(CLI::PositiveNumber);
+  app.add_option("--max-vector-envs", options.max_vector_envs,
+                 "largest num_envs of one vector env (each sub-env counts against --max-envs)")
+      ->capture_default_str()->check(CLI::Range(1, atom::env::kMaxVectorEnvs));
+  app.add_option("--max-vector-threads", options.max_vector_threads, "largest threads of one vector env")
+      ->capture_default_str()->check(CLI::Range(1, 64));
   app.add_option("--idle-timeout", idle_timeout_s, "seconds after which an unused env/session is closed (0: never)")
       ->capture_default_str()->check(CLI::NonNegativeNumber);
   app.add_option("--max-message-bytes", options.max_message_bytes, "largest message received or sent")

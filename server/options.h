@@ -22,6 +22,10 @@ struct ServerOptions {
   // RESOURCE_EXHAUSTED.
   int max_envs = 256;
   int max_sessions = 256;
+  // Largest num_envs of one vector env (each of its N sub-envs counts against max_envs), and
+  // the largest number of threads one vector env may step its batch with.
+  int max_vector_envs = 256;
+  int max_vector_threads = 2;
   // Environments and sessions unused this long are closed (reclaimed); 0 = never.
   absl::Duration idle_timeout = absl::Minutes(10);
   // Largest message received or sent (bytes).

@@ -24,6 +24,8 @@ ServerCore::ServerCore(const ServerOptions& options_in)
     : options(options_in), log(options_in.log_sink), pool(WorkerCount(options_in), options_in.max_queue) {
   limits.max_scenario_bytes = options.max_scenario_bytes;
   limits.max_predictor_threads = options.max_predictor_threads;
+  limits.max_vector_envs = options.max_vector_envs;
+  limits.max_vector_threads = options.max_vector_threads;
 }
 
 grpc::Status ToGrpc(const absl::Status& status) {
