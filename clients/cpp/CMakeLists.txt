@@ -6,6 +6,7 @@ add_library(atom_client
   env_client.cc
   planner_client.cc
   predictor_client.cc
+  vector_env_client.cc
 )
 target_include_directories(atom_client PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(atom_client
