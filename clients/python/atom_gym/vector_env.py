@@ -64,7 +64,9 @@ offset o is a server-side vector env whose env j is env o + j of the batch, seed
 seed + o + j. Results are therefore independent of the split. The parts are stepped
 concurrently (one request in flight per part), so the servers run in parallel. With more
 than one part, actions are checked for finiteness here (a refused part would leave the
-others advanced).
+others advanced). If a server fails in the middle of a step (unreachable, deadline), the
+other parts may have advanced: the exception names the failure, and ``reset()`` brings the
+batch back in step.
 
 Transport: ``transport="stream"`` (default) keeps one VectorStepStream per part, request and
 response in lockstep; ``"unary"`` sends one VectorStep call per step. Each round trip has the
