@@ -2,11 +2,19 @@
 // collision checks, observation) with a go-to-goal robot, in-process. When the round ends the
 // next round is reset inside the timed loop (amortised over the round's steps), as an RL
 // client's loop would; items_per_second is the sustained step rate.
+//
+// BM_VectorEnvStep/<scenario>/envs:N/threads:T: one VectorEnv::Step of N envs on T threads
+// (next-step autoreset, go-to-goal robots); items_per_second counts env-steps (N per batch).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
+#include <vector>
 
 #include "env/env.h"
+#include "env/scenario_loader.h"
+#include "env/vector_env.h"
 
 namespace {
 
@@ -39,5 +47,38 @@ void BM_EnvStep(benchmark::State& state, const char* scenario) {
 BENCHMARK_CAPTURE(BM_EnvStep, exchange, "exchange");
 BENCHMARK_CAPTURE(BM_EnvStep, corridor, "corridor");
 BENCHMARK_CAPTURE(BM_EnvStep, doorway, "doorway");
+
+void BM_VectorEnvStep(benchmark::State& state, const char* scenario) {
+  absl::StatusOr<atom::env::ScenarioSpec> spec = atom::env::LoadScenario(scenario);
+  if (!spec.ok()) {
+    state.SkipWithError(std::string(spec.status().message()).c_str());
+    return;
+  }
+  const int n = static_cast<int>(state.range(0));
+  absl::StatusOr<atom::env::VectorEnv> vec =
+      atom::env::VectorEnv::Create(*spec, {.num_envs = n, .threads = static_cast<int>(state.range(1))});
+  if (!vec.ok() || !vec->Reset(0).ok()) std::abort();
+  const int o = atom::env::ObsAgentOffset(vec->single_spec().robot);
+  const double vmax = vec->single_spec().robot_max_speed;
+  std::vector<double> actions(2 * n);
+  for (auto _ : state) {
+    const atom::env::VectorBatch& b = vec->batch();
+    for (int i = 0; i < n; ++i) {
+      const float* row = b.observations.data() + static_cast<std::ptrdiff_t>(i) * b.observation_size;
+      const double dx = row[o + 4] - row[o + 0], dy = row[o + 5] - row[o + 1];
+      const double d = std::max(1e-9, std::hypot(dx, dy));
+      actions[2 * i] = dx / d * std::min(vmax, d);
+      actions[2 * i + 1] = dy / d * std::min(vmax, d);
+    }
+    absl::StatusOr<const atom::env::VectorBatch*> r = vec->Step(actions);
+    if (!r.ok()) std::abort();
+    benchmark::DoNotOptimize(r);
+  }
+  state.SetItemsProcessed(state.iterations() * n);
+}
+BENCHMARK_CAPTURE(BM_VectorEnvStep, exchange, "exchange")
+    ->ArgNames({"envs", "threads"})
+    ->ArgsProduct({{1, 16, 64}, {1, 2}})
+    ->UseRealTime();
 
 }  // namespace

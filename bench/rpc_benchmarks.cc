@@ -5,6 +5,9 @@
 //   BM_RpcObserve/exchange one AToM Observe per ObserveStream round trip (RemotePredictor)
 //   BM_LocalObserve/exchange the same Observe in-process, for the comparison
 //   BM_RpcHealthCheck      baseline: gRPC's own unary round trip (its built-in health service)
+//   BM_RpcVectorStep/{unary,stream}/envs:N/threads:T  one VectorEnv batch of N envs stepped
+//                          by the server on T threads per round trip (RemoteVectorEnv);
+//                          items_per_second counts env-steps, comparable to BM_VectorEnvStep
 // Steps: a go-to-goal robot; at the end of a round the next round is reset inside the timed
 // loop (as BM_EnvStep does). Observes: the observations of exchange round 1 (recorded once
 // with a go-to-goal robot) fed in order to a fresh predictor per round (created outside the
@@ -12,6 +15,7 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <memory>
 #include <vector>
@@ -19,6 +23,7 @@
 #include "atom/predictors.h"
 #include "clients/cpp/env_client.h"
 #include "clients/cpp/predictor_client.h"
+#include "clients/cpp/vector_env_client.h"
 #include "env/env.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "server/atom_server.h"
@@ -86,6 +91,48 @@ void BM_RpcStep(benchmark::State& state, bool stream) {
   state.counters["resets"] = benchmark::Counter(static_cast<double>(resets));
 }
 BENCHMARK_CAPTURE(BM_RpcStep, unary, false)->UseRealTime();
+
+void BM_RpcVectorStep(benchmark::State& state, bool stream) {
+  RpcFixture& f = RpcFixture::Get();
+  const int n = static_cast<int>(state.range(0));
+  atom::v1::CreateVectorEnvRequest request;
+  request.set_name("exchange");
+  request.set_num_envs(static_cast<std::uint32_t>(n));
+  request.set_threads(static_cast<std::uint32_t>(state.range(1)));
+  auto vec = atom::client::RemoteVectorEnv::Create(f.connection, request, {.stream = stream});
+  if (!vec.ok()) {
+    state.SkipWithError(std::string(vec.status().message()).c_str());
+    return;
+  }
+  if (!(*vec)->Reset(0).ok()) std::abort();
+  const int o = atom::env::ObsAgentOffset(static_cast<int>((*vec)->created().spec().robot()));
+  const double vmax = (*vec)->created().spec().robot_max_speed();
+  std::vector<double> actions(2 * n);
+  for (auto _ : state) {
+    const atom::env::VectorBatch& b = (*vec)->batch();
+    for (int i = 0; i < n; ++i) {
+      const float* row = b.observations.data() + static_cast<std::ptrdiff_t>(i) * b.observation_size;
+      const double dx = row[o + 4] - row[o + 0], dy = row[o + 5] - row[o + 1];
+      const double d = std::max(1e-9, std::hypot(dx, dy));
+      actions[2 * i] = dx / d * std::min(vmax, d);
+      actions[2 * i + 1] = dy / d * std::min(vmax, d);
+    }
+    absl::StatusOr<const atom::env::VectorBatch*> r = (*vec)->Step(actions);
+    if (!r.ok()) {
+      state.SkipWithError(std::string(r.status().message()).c_str());
+      break;
+    }
+  }
+  state.SetItemsProcessed(state.iterations() * n);
+}
+BENCHMARK_CAPTURE(BM_RpcVectorStep, unary, false)
+    ->ArgNames({"envs", "threads"})
+    ->ArgsProduct({{1, 16, 64}, {1, 2}})
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_RpcVectorStep, stream, true)
+    ->ArgNames({"envs", "threads"})
+    ->ArgsProduct({{1, 16, 64}, {1, 2}})
+    ->UseRealTime();
 
 // Baseline: gRPC's own unary loopback round trip (the built-in health service, no code of ours).
 void BM_RpcHealthCheck(benchmark::State& state) {
