@@ -12,6 +12,8 @@ packages=(
   nlohmann-json3-dev libcli11-dev libcairo2-dev
   # python client, plots and their tests (Debian's packages; PyPI is not used)
   python3 python3-grpcio python3-protobuf python3-numpy python3-matplotlib python3-pytest
+  # the PPO example and its smoke test (clients/python/examples/train_ppo.py; CPU PyTorch 1.13)
+  python3-torch
   # tests: TLS certificates generated at test time; the deployment manifests' YAML check
   openssl python3-yaml
 )
