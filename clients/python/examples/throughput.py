@@ -113,17 +113,18 @@ def run_vector(address, scenario, num_envs, seconds, actions, seed, transport, t
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--address", help="host:port of a running atomd (default: start one)")
-    parser.add_argument("--atomd", default=str(REPO / "build" / "release" / "bin" / "atomd"))
+    parser.add_argument("--atomd", default=str(REPO / "build" / "release" / "bin" / "atomd"),
+                        help="the atomd binary to start when no --address is given")
     parser.add_argument("--atomd-args", default="", help="extra atomd flags when it is started here")
-    parser.add_argument("--scenario", default="exchange")
+    parser.add_argument("--scenario", default="exchange", help="a built-in scenario name")
     parser.add_argument("--envs", default="1,16,64", help="comma-separated N of the AtomVectorEnv runs")
     parser.add_argument("--seconds", type=float, default=2.0, help="per configuration and repeat")
-    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--repeats", type=int, default=3, help="alternating rounds over the configurations")
     parser.add_argument("--actions", choices=("zero", "random"), default="random")
     parser.add_argument("--transport", choices=("stream", "unary", "both"), default="stream")
     parser.add_argument("--threads", default="0",
                         help="comma-separated threads per vector env on the server (0 = its default, 1)")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=int, default=0, help="reset seed and random-action seed")
     parser.add_argument("--profile", action="store_true", help="cProfile the largest vector run")
     args = parser.parse_args()
     sizes = [int(s) for s in args.envs.split(",") if s.strip()]
