@@ -431,20 +431,34 @@ def read_curve(path):
         return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
 
 
+def smooth(values, window=10):
+    """Trailing mean over the last `window` updates (NaNs skipped): with the rounds' differing
+    lengths, the rounds whose episodes end within one update vary periodically."""
+    out = []
+    for i in range(len(values)):
+        part = [v for v in values[max(0, i - window + 1):i + 1] if math.isfinite(v)]
+        out.append(sum(part) / len(part) if part else float("nan"))
+    return out
+
+
 def plot_curves(curves, path):
-    """curves: [(label, rows)]: return, success rate and collisions per episode against env steps."""
+    """curves: [(label, rows)]: return, success rate and collisions per episode against env steps
+    (faint: per update; solid: mean over 10 updates)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
-    for label, rows in curves:
+    for c, (label, rows) in enumerate(curves):
+        color = f"C{c}"
         x = [r["env_steps"] for r in rows]
         for ax, key in zip(axes, ("return_mean", "success_rate", "collisions_per_episode")):
-            ax.plot(x, [r[key] for r in rows], label=label, linewidth=1.2)
+            y = [r[key] for r in rows]
+            ax.plot(x, y, color=color, alpha=0.25, linewidth=0.8)
+            ax.plot(x, smooth(y), color=color, label=f"{label}: training episodes", linewidth=1.4)
         gx = [r["env_steps"] for r in rows if math.isfinite(r["greedy_collision_free_goal_rate"])]
         gy = [r["greedy_collision_free_goal_rate"] for r in rows if math.isfinite(r["greedy_collision_free_goal_rate"])]
-        axes[1].plot(gx, gy, linestyle="--", marker=".", markersize=3, linewidth=0.8,
-                     label=f"{label}: deterministic, goal w/o collision (all rounds)")
+        axes[1].plot(gx, gy, color=color, linestyle="--", marker=".", markersize=3, linewidth=0.8,
+                     label=f"{label}: deterministic policy, all rounds (goal, no collision)")
     for ax, title in zip(axes, ("episode return", "success rate (goal reached)", "collisions per episode")):
         ax.set_title(title, fontsize=10)
         ax.set_xlabel("env steps")
@@ -510,9 +524,10 @@ def evaluate(args, policy_json, out, log, baselines=True):
     for name, predictor, rounds in entries:
         s = summarise(rounds)
         table[f"{name}/{predictor}"] = s
+        ttg = f"{s['time_to_goal']:.2f}" if math.isfinite(s["time_to_goal"]) else "– (never)"
         lines.append(f"| {name} | {predictor} | {s['rounds']} | {100 * s['goal_no_collision']:.0f} % | "
                      f"{100 * s['reached']:.0f} % | {s['collisions']} ({s['rounds_with_collision']}) | "
-                     f"{s['time_to_goal']:.2f} | {s['min_dist_mean']:.2f} / {s['min_dist_min']:.2f} |")
+                     f"{ttg} | {s['min_dist_mean']:.2f} / {s['min_dist_min']:.2f} |")
     text = "\n".join(lines) + "\n"
     (out / "eval.md").write_text(text)
     (out / "eval.json").write_text(json.dumps(table, indent=2) + "\n")
@@ -558,6 +573,7 @@ def parse_args(argv=None):
     p.add_argument("--baselines", action=argparse.BooleanOptionalAction, default=True,
                    help="--eval: also run sampling_mpc (atom, cv) and go_to_goal")
     p.add_argument("--eval-seeds", type=int, default=1, help="--eval: atom-bench seeds")
+    p.add_argument("--eval-only", action="store_true", help="no training: evaluate --out's policy.json")
     args = p.parse_args(argv)
     if args.num_envs < 1 or args.rollout < 1 or args.steps < 1 or args.minibatches < 1:
         p.error("--num-envs, --rollout, --steps, --minibatches must be >= 1")
@@ -584,6 +600,10 @@ def main(argv=None):
         return compare_main(argv[1:])
     args = parse_args(argv)
     out = pathlib.Path(args.out)
+    if args.eval_only:
+        text, _ = evaluate(args, out / "policy.json", out, print, baselines=args.baselines)
+        print("\n" + text + f"evaluation: {out / 'eval.md'}, atom-bench outputs in {out / 'eval'}")
+        return
     server = None
     address = args.address
     if address is None:
