@@ -1,5 +1,5 @@
 // Mutation fuzzing of every request type over a real loopback server: valid requests (a live
-// env, a live session, a real planning problem) get one to three random mutations anywhere in
+// env, a live vector env, a live session, a real planning problem) get one to three random mutations anywhere in
 // their message tree — edge-case numbers (NaN, ±Inf, ±1e308, -0, huge counts), enum values out
 // of range, strings that name nothing, repeated fields grown or shrunk — and are sent. Every
 // answer must be OK or a client-error status (never INTERNAL, UNKNOWN, a dropped connection or a
@@ -234,6 +234,34 @@ TEST_F(ServerFuzzTest, MutatedRequestsGetClientErrorsAndTheServerKeepsServing) {
   ASSERT_TRUE(predictors.Observe(observe, &observed).ok());
   render.set_session_id(session->session_id());
 
+  auto env_stub = v1::EnvService::NewStub(connection->channel());
+  v1::CreateVectorEnvRequest create_vector;
+  create_vector.set_name("exchange");
+  create_vector.set_num_envs(3);
+  create_vector.set_autoreset_mode(v1::AUTORESET_MODE_SAME_STEP);
+  v1::CreateVectorEnvResponse vector;
+  {
+    auto context = connection->NewContext();
+    ASSERT_TRUE(env_stub->CreateVectorEnv(context.get(), create_vector, &vector).ok());
+  }
+  v1::VectorResetRequest vector_reset;
+  vector_reset.set_vector_env_id(vector.vector_env_id());
+  v1::VectorStepRequest vector_step;
+  vector_step.set_vector_env_id(vector.vector_env_id());
+  vector_step.mutable_actions()->set_dtype(v1::DTYPE_FLOAT64);
+  vector_step.mutable_actions()->add_shape(3);
+  vector_step.mutable_actions()->add_shape(2);
+  const std::vector<double> vector_actions = {-0.5, 0.0, -0.5, 0.1, -0.5, -0.1};
+  vector_step.mutable_actions()->set_data(vector_actions.data(), vector_actions.size() * sizeof(double));
+  auto vector_call = [&](auto method, const auto& request, auto* response) {
+    auto context = connection->NewContext();
+    return connection->ToStatus(((*env_stub).*method)(context.get(), request, response), "EnvService");
+  };
+  {
+    v1::VectorResetResponse response;
+    ASSERT_TRUE(vector_call(&v1::EnvService::Stub::VectorReset, vector_reset, &response).ok());
+  }
+
   PlanningProblem problem;
   problem.robot.position = Vec2(10.0, 5.8);
   problem.goal = Vec2(0.0, 5.8);
@@ -251,7 +279,7 @@ TEST_F(ServerFuzzTest, MutatedRequestsGetClientErrorsAndTheServerKeepsServing) {
   for (int i = 0; i < iterations; ++i) {
     absl::Status status;
     std::string what, sent;
-    switch (rng() % 8) {
+    switch (rng() % 11) {
       case 0: {
         what = "CreateEnv";
         absl::StatusOr<v1::CreateEnvResponse> r = envs.CreateEnv(Mutated(rng() % 2 ? create_env : create_inline, rng, &sent));
@@ -290,6 +318,30 @@ TEST_F(ServerFuzzTest, MutatedRequestsGetClientErrorsAndTheServerKeepsServing) {
         what = "Observe";
         v1::ObserveResponse response;
         status = predictors.Observe(Mutated(observe, rng, &sent), &response);
+        break;
+      }
+      case 8: {
+        what = "CreateVectorEnv";
+        v1::CreateVectorEnvResponse response;
+        status = vector_call(&v1::EnvService::Stub::CreateVectorEnv, Mutated(create_vector, rng, &sent), &response);
+        if (status.ok()) {
+          v1::CloseVectorEnvRequest close;
+          close.set_vector_env_id(response.vector_env_id());
+          v1::CloseVectorEnvResponse closed;
+          EXPECT_TRUE(vector_call(&v1::EnvService::Stub::CloseVectorEnv, close, &closed).ok());
+        }
+        break;
+      }
+      case 9: {
+        what = "VectorReset";
+        v1::VectorResetResponse response;
+        status = vector_call(&v1::EnvService::Stub::VectorReset, Mutated(vector_reset, rng, &sent), &response);
+        break;
+      }
+      case 10: {
+        what = "VectorStep";
+        v1::VectorStepResponse response;
+        status = vector_call(&v1::EnvService::Stub::VectorStep, Mutated(vector_step, rng, &sent), &response);
         break;
       }
       default: {
