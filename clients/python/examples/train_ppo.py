@@ -447,7 +447,7 @@ def plot_curves(curves, path):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4.2 + 0.2 * len(curves)))
     for c, (label, rows) in enumerate(curves):
         color = f"C{c}"
         x = [r["env_steps"] for r in rows]
@@ -464,8 +464,9 @@ def plot_curves(curves, path):
         ax.set_xlabel("env steps")
         ax.grid(alpha=0.3)
     axes[1].set_ylim(-0.05, 1.05)
-    axes[1].legend(fontsize=7, loc="lower right")
-    fig.tight_layout()
+    handles, labels = axes[1].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=2, fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, 0.06 + 0.045 * ((len(labels) + 1) // 2), 1, 1))
     tmp = pathlib.Path(str(path) + ".tmp.png")
     fig.savefig(tmp, dpi=90)
     plt.close(fig)
@@ -530,7 +531,9 @@ def evaluate(args, policy_json, out, log, baselines=True):
                      f"{ttg} | {s['min_dist_mean']:.2f} / {s['min_dist_min']:.2f} |")
     text = "\n".join(lines) + "\n"
     (out / "eval.md").write_text(text)
-    (out / "eval.json").write_text(json.dumps(table, indent=2) + "\n")
+    clean = {k: {f: (None if isinstance(v, float) and not math.isfinite(v) else v) for f, v in s.items()}
+             for k, s in table.items()}  # JSON has no NaN
+    (out / "eval.json").write_text(json.dumps(clean, indent=2, allow_nan=False) + "\n")
     return text, table
 
 
@@ -589,7 +592,7 @@ def compare_main(argv):
     """--compare OUT.png LABEL=CURVE.csv ...: one figure of several learning curves."""
     if len(argv) < 2 or any("=" not in a for a in argv[1:]):
         sys.exit("usage: train_ppo.py --compare OUT.png LABEL=curve.csv [LABEL=curve.csv ...]")
-    curves = [(a.split("=", 1)[0], read_curve(a.split("=", 1)[1])) for a in argv[1:]]
+    curves = [(a.rsplit("=", 1)[0], read_curve(a.rsplit("=", 1)[1])) for a in argv[1:]]
     plot_curves(curves, pathlib.Path(argv[0]))
     print(f"wrote {argv[0]}")
 
