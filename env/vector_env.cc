@@ -155,8 +155,15 @@ absl::StatusOr<VectorEnv> VectorEnv::Create(const ScenarioSpec& scenario, const 
   int prediction_size = 0;
   if (!options.predictor.empty()) {
     const SceneSpec scene = state->envs[0].MakeScene(options.prediction_horizon);
+    PredictorConfig config = options.predictor_config;
+    if (config.atom.priors.empty() &&
+        std::all_of(scenario.agents.begin(), scenario.agents.end(), [](const AgentSpec& a) { return a.belief_prior; })) {
+      for (const AgentSpec& a : scenario.agents) {
+        config.atom.priors.push_back({a.belief_prior->v_max, a.belief_prior->preferred_distance});
+      }
+    }
     for (int i = 0; i < n; ++i) {
-      absl::StatusOr<std::unique_ptr<Predictor>> p = MakePredictor(options.predictor, scene, options.predictor_config);
+      absl::StatusOr<std::unique_ptr<Predictor>> p = MakePredictor(options.predictor, scene, config);
       if (!p.ok()) return absl::InvalidArgumentError(absl::StrCat("predictor: ", p.status().message()));
       state->predictors.push_back(*std::move(p));
     }

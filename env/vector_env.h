@@ -37,7 +37,8 @@
 //
 // Prediction-augmented observations (options.predictor, e.g. "cv", "sf", "atom"). Every env
 // gets its own predictor of that kind (its θ̂ persists across the env's rounds, as in the
-// closed loop). After each reset and step the env's joint state is observed and each human's
+// closed loop); game predictors start from the scenario's belief priors when every agent has
+// one and predictor_config sets no priors (atom-bench's rule). After each reset and step the env's joint state is observed and each human's
 // predicted positions at knots 1..H (H = prediction_horizon) are appended to the row: for every
 // human h in scenario order (the robot skipped), for k = 1..H: px, py — D grows by 2·H·(M−1).
 // A failed prediction (the solver gave up) repeats the human's observed position and counts in

@@ -330,5 +330,34 @@ TEST(VectorEnvTest, AtomPredictionsAcrossRounds) {
   EXPECT_GE(finals, 2);
 }
 
+// Game predictors start from the scenario's belief priors unless the config sets priors.
+TEST(VectorEnvTest, GamePredictorsStartFromTheScenariosPriors) {
+  const ScenarioSpec s = Load("doorway");  // priors unlike the library's defaults
+  auto block_after_steps = [&](const PredictorConfig& config) {
+    VectorEnvOptions options;
+    options.num_envs = 1;
+    options.predictor = "game_static";
+    options.prediction_horizon = 4;
+    options.predictor_config = config;
+    absl::StatusOr<VectorEnv> vec = VectorEnv::Create(s, options);
+    EXPECT_TRUE(vec.ok()) << vec.status();
+    EXPECT_TRUE(vec->Reset(0).ok());
+    const double still[2] = {0.0, 0.0};
+    for (int t = 0; t < 3; ++t) EXPECT_TRUE(vec->Step(still).ok());
+    const VectorBatch& b = vec->batch();
+    return std::vector<float>(b.observations.begin() + vec->single_spec().observation_size, b.observations.end());
+  };
+  PredictorConfig scenario_priors;
+  for (const AgentSpec& a : s.agents) {
+    ASSERT_TRUE(a.belief_prior.has_value());
+    scenario_priors.atom.priors.push_back({a.belief_prior->v_max, a.belief_prior->preferred_distance});
+  }
+  PredictorConfig other = scenario_priors;
+  for (BehaviourParams& p : other.atom.priors) p = BehaviourParams{};  // the library's defaults
+  const std::vector<float> by_default = block_after_steps({});
+  EXPECT_EQ(by_default, block_after_steps(scenario_priors));
+  EXPECT_NE(by_default, block_after_steps(other));
+}
+
 }  // namespace
 }  // namespace atom::env
