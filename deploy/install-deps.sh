@@ -1,9 +1,19 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages AToM Gym builds and runs with. Idempotent: prints
 # nothing and changes nothing when every package is already installed.
+#
+#   deploy/install-deps.sh          the build and test packages (./run, the Dockerfile's build stage)
+#   deploy/install-deps.sh image    the container tools of ./run image / image-check
 set -euo pipefail
 
-packages=(
+set_name=${1:-build}
+case "$set_name" in
+  build) ;;
+  image) ;;
+  *) echo "install-deps: unknown package set '$set_name' (build or image)" >&2; exit 2 ;;
+esac
+
+build_packages=(
   # toolchain
   g++ cmake ninja-build pkg-config
   # libraries
@@ -16,6 +26,22 @@ packages=(
   openssl python3-yaml
 )
 
+image_packages=(
+  # podman with runc (Debian's default crun fails here: "cgroups in hybrid mode not
+  # supported"), podman-compose for deploy/compose.yaml, debootstrap for the base images
+  podman runc podman-compose debootstrap
+  # pods (kube play, podman-compose) need a pause image; podman builds it locally from catatonit
+  catatonit
+  # the TLS step of deploy/image-check.sh makes its certificates with openssl
+  openssl
+)
+
+if [[ "$set_name" == image ]]; then
+  packages=("${image_packages[@]}")
+else
+  packages=("${build_packages[@]}")
+fi
+
 missing=()
 for p in "${packages[@]}"; do
   status=$(dpkg-query -W -f='${db:Status-Status}' "$p" 2>/dev/null || true)
@@ -27,5 +53,7 @@ echo "install-deps: installing ${missing[*]}" >&2
 sudo=()
 [[ $(id -u) -eq 0 ]] || sudo=(sudo)
 export DEBIAN_FRONTEND=noninteractive
-"${sudo[@]}" apt-get update -qq
-"${sudo[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+# Wait up to 10 minutes for another apt/dpkg run on this machine to finish instead of failing.
+lock=(-o DPkg::Lock::Timeout=600)
+"${sudo[@]}" apt-get "${lock[@]}" update -qq
+"${sudo[@]}" apt-get "${lock[@]}" install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
