@@ -121,7 +121,9 @@ int main(int argc, char** argv) {
     std::cerr << "atomd: " << server.status().message() << "\n";
     return server.status().code() == absl::StatusCode::kInvalidArgument ? 2 : 1;
   }
-  std::printf("atomd listening on %s\n", (*server)->address().c_str());
+  // The address bound (the --listen host, e.g. 0.0.0.0, with the real port), not the dial address.
+  const std::string listen_host = options.listen.substr(0, options.listen.rfind(':'));
+  std::printf("atomd listening on %s:%d\n", listen_host.c_str(), (*server)->port());
   std::fflush(stdout);
 
   int signal_number = 0;
