@@ -3,7 +3,9 @@
 # client keeps its envs as long as it keeps its channel. Scale clients across replicas by
 # giving each client its own channel; a client that reconnects elsewhere gets NOT_FOUND for
 # old ids and creates new ones. Probes use Kubernetes' native gRPC probes (>= 1.24) against
-# grpc.health.v1.Health, which atomd serves without a token.
+# grpc.health.v1.Health, which atomd serves without a token. Every other call needs the bearer
+# token of Secret atomd-token (key `token`), which must exist first:
+#   kubectl -n atom-gym create secret generic atomd-token --from-literal=token="$(openssl rand -hex 32)"
 apiVersion: apps/v1
 kind: Deployment
 metadata:
@@ -29,6 +31,7 @@ spec:
         runAsNonRoot: true
         runAsUser: 10001
         runAsGroup: 10001
+        fsGroup: 10001  # the token file is group-readable for this group
         seccompProfile:
           type: RuntimeDefault
       containers:
@@ -43,6 +46,7 @@ spec:
             - --idle-timeout=600
             - --max-session-memory-mb=1536
             - --shutdown-grace=30
+            - --auth-token-file=/run/secrets/atomd/token
           ports:
             - name: grpc
               containerPort: 50051
@@ -72,3 +76,13 @@ spec:
             readOnlyRootFilesystem: true
             capabilities:
               drop: ["ALL"]
+          volumeMounts:
+            - name: token
+              mountPath: /run/secrets/atomd
+              readOnly: true
+      volumes:
+        - name: token
+          secret:
+            secretName: atomd-token
+            defaultMode: 0440
+            optional: false  # also: podman 4.3's kube play crashes when `optional` is absent

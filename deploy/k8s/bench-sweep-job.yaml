@@ -1,8 +1,10 @@
 # The benchmark sweep as an Indexed Job: completion index i runs scenario SCENARIOS[i mod S]
 # with seed FIRST_SEED + i div S (S = number of scenarios), every predictor, all rounds —
 # completions = S × SEEDS pods, `parallelism` at a time, each an independent closed-loop run
-# (atom-bench in-process: nothing shared, so it scales with the cluster). To run the same
-# sweep through the service instead, add "--server atomd.atom-gym.svc:50051" to the command.
+# (atom-bench in-process: nothing shared, so it scales with the cluster). EXTRA_ARGS is
+# appended to atom-bench's arguments: e.g. "--server atomd.atom-gym.svc:50051
+# --auth-token-file /run/secrets/atomd/token" (with the token Secret mounted there) runs the
+# same sweep through the service, "--predictors cv,sf --rounds 2" a smaller one.
 # Results: /results/<scenario>-seed<seed>/ on the atom-bench-results claim.
 apiVersion: batch/v1
 kind: Job
@@ -41,6 +43,8 @@ spec:
               value: "4"
             - name: FIRST_SEED
               value: "0"
+            - name: EXTRA_ARGS
+              value: ""
           # JOB_COMPLETION_INDEX is set by Kubernetes for Indexed Jobs.
           command: ["/bin/sh", "-c"]
           args:
@@ -51,8 +55,9 @@ spec:
               scenario=$(echo "$SCENARIOS" | tr ',' '\n' | sed -n "$((i % n + 1))p")
               seed=$((FIRST_SEED + i / n))
               echo "index $i: scenario $scenario seed $seed"
+              # EXTRA_ARGS is split into words on purpose (no quotes inside it).
               exec atom-bench --scenario "$scenario" --seed "$seed" --seeds 1 --jobs 2 --no-plots \
-                --out "/results/${scenario}-seed${seed}"
+                --out "/results/${scenario}-seed${seed}" $EXTRA_ARGS
           resources:
             requests:
               cpu: "2"

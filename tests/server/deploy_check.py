@@ -8,7 +8,7 @@
   non-root user, atomd --listen 0.0.0.0:50051 entrypoint, gRPC-health HEALTHCHECK.
 - deploy/compose.yaml and deploy/k8s/*.yaml parse (python3-yaml) and are consistent: health
   checks through atom-health / native gRPC probes, resource requests, the Service selects the
-  Deployment, the Indexed Job's shell script (run here with /bin/sh for every completion index)
+  Deployment, the Deployment reads its bearer token from a mounted Secret, the Indexed Job's shell script (run here with /bin/sh for every completion index)
   covers every scenario × seed exactly once.
 
 Usage: deploy_check.py --root REPO [--binaries atomd atom-health atom-bench]
@@ -228,6 +228,21 @@ class KubernetesTest(unittest.TestCase):
         (port,) = service["spec"]["ports"]
         self.assertEqual(port["port"], 50051)
         self.assertIn(port["targetPort"], [p.get("name") for p in container["ports"]] + [50051])
+
+    def test_deployment_requires_the_token_secret(self):
+        (deployment,) = self.by_kind["Deployment"]
+        pod = deployment["spec"]["template"]["spec"]
+        (container,) = pod["containers"]
+        token = [a.split("=", 1)[1] for a in container["args"] if a.startswith("--auth-token-file=")]
+        self.assertTrue(token, "the Deployment serves without --auth-token-file")
+        secrets = {v["name"]: v["secret"] for v in pod["volumes"] if "secret" in v}
+        mounts = [m for m in container["volumeMounts"] if m["name"] in secrets]
+        self.assertTrue(any(token[0].startswith(m["mountPath"].rstrip("/") + "/") for m in mounts),
+                        f"{token[0]} is not in a mounted Secret")
+        for secret in secrets.values():
+            self.assertIn("optional", secret, "podman 4.3's kube play crashes on a secret volume without it")
+        # The files are group-readable for fsGroup, atomd's group.
+        self.assertEqual(pod["securityContext"].get("fsGroup"), pod["securityContext"]["runAsGroup"])
 
     def test_indexed_job_shards_scenarios_times_seeds(self):
         (job,) = self.by_kind["Job"]
