@@ -16,7 +16,8 @@ WORKDIR /src
 # The dependency layer first, so that source edits do not reinstall packages.
 COPY deploy/install-deps.sh deploy/install-deps.sh
 RUN deploy/install-deps.sh && rm -rf /var/lib/apt/lists/*
-COPY CMakeLists.txt CMakePresets.json run ./
+# Only what CMake reads: edits to ./run, deploy/ or the docs keep the compiled layer cached.
+COPY CMakeLists.txt CMakePresets.json ./
 COPY proto proto
 COPY atom atom
 COPY env env
@@ -24,7 +25,6 @@ COPY server server
 COPY clients clients
 COPY bench bench
 COPY tests tests
-COPY deploy deploy
 RUN cmake --preset release \
  && cmake --build --preset release --target atomd atom-health atom-bench
 
