@@ -142,7 +142,8 @@ fi
 
 start=$SECONDS
 echo "image: podman build -f deploy/Dockerfile -t $image . (a cold build compiles the project: ≈ 10 min)"
-podman build --runtime runc --ignorefile deploy/Dockerfile.dockerignore \
+# --format docker: the OCI image format has no HEALTHCHECK (podman would drop it with a warning).
+podman build --runtime runc --format docker --ignorefile deploy/Dockerfile.dockerignore \
   -f deploy/Dockerfile -t "$image" . || fail "podman build of deploy/Dockerfile failed"
 size=$(podman image inspect --format '{{.Size}}' "$image")
 echo "image: built $image in $((SECONDS - start)) s; size $(numfmt --to=si "$size")B ($size bytes)"
