@@ -4,6 +4,7 @@
 #   docker compose -f deploy/compose.yaml up --build --abort-on-container-exit bench
 #   docker compose -f deploy/compose.yaml run --rm bench --scenario doorway --seeds 3 …
 #   docker compose -f deploy/compose.yaml down -v
+#   podman-compose -f deploy/compose.yaml up -d atomd     (podman-compose 1.0.3; ./run image-check)
 #
 # The results (metrics.csv, episodes.jsonl, rounds.jsonl, summary.json) land in the
 # `bench-out` volume: docker compose -f deploy/compose.yaml cp bench:/out ./out
