@@ -167,8 +167,15 @@ uid=$(podman exec "$serve" awk '/^Uid:/ { print $2 }' /proc/1/status)
 [[ "$uid" == 10001 ]] || fail "[1/7] atomd runs as uid $uid, not 10001"
 published=$(podman port "$serve" 50051/tcp)
 [[ "$published" == "127.0.0.1:$port" ]] || fail "[1/7] port published as '$published', expected 127.0.0.1:$port only"
-podman logs "$serve" 2>&1 | grep -qx 'atomd listening on 0.0.0.0:50051' \
-  || fail "[1/7] no 'atomd listening on 0.0.0.0:50051' line in the container's log"
+# Into a file first: `podman logs | grep -q` fails under pipefail when grep stops reading early.
+# The line may follow the first passing health check by a moment.
+for _ in $(seq 50); do
+  podman logs "$serve" >"$work/serve-start.log" 2>&1
+  grep -qx 'atomd listening on 0.0.0.0:50051' "$work/serve-start.log" && break
+  sleep 0.1
+done
+grep -qx 'atomd listening on 0.0.0.0:50051' "$work/serve-start.log" \
+  || fail "[1/7] no 'atomd listening on 0.0.0.0:50051' line in the container's log (${work#$root/}/serve-start.log)"
 log "[1/7] start: PASS — healthy ${cold} s after podman run (HEALTHCHECK atom-health), uid 10001, published on 127.0.0.1:$port only ($((SECONDS - t)) s)"
 
 # --- 2. atom-bench --server and the random agent --------------------------------------------
