@@ -3,14 +3,16 @@
 # nothing and changes nothing when every package is already installed.
 #
 #   deploy/install-deps.sh          the build and test packages (./run, the Dockerfile's build stage)
+#   deploy/install-deps.sh train    CPU PyTorch for ./run train and the PPO smoke test of ./run test
 #   deploy/install-deps.sh image    the container tools of ./run image / image-check
 set -euo pipefail
 
 set_name=${1:-build}
 case "$set_name" in
   build) ;;
+  train) ;;
   image) ;;
-  *) echo "install-deps: unknown package set '$set_name' (build or image)" >&2; exit 2 ;;
+  *) echo "install-deps: unknown package set '$set_name' (build, train or image)" >&2; exit 2 ;;
 esac
 
 build_packages=(
@@ -26,6 +28,11 @@ build_packages=(
   openssl python3-yaml
 )
 
+train_packages=(
+  # the PPO example and its smoke test (clients/python/examples/train_ppo.py; CPU PyTorch 1.13)
+  python3-torch
+)
+
 image_packages=(
   # podman with runc (Debian's default crun fails here: "cgroups in hybrid mode not
   # supported"), podman-compose for deploy/compose.yaml, debootstrap for the base images
@@ -36,11 +43,11 @@ image_packages=(
   openssl
 )
 
-if [[ "$set_name" == image ]]; then
-  packages=("${image_packages[@]}")
-else
-  packages=("${build_packages[@]}")
-fi
+case "$set_name" in
+  build) packages=("${build_packages[@]}") ;;
+  train) packages=("${train_packages[@]}") ;;
+  image) packages=("${image_packages[@]}") ;;
+esac
 
 missing=()
 for p in "${packages[@]}"; do
