@@ -156,8 +156,8 @@ absl::StatusOr<VectorEnv> VectorEnv::Create(const ScenarioSpec& scenario, const 
   if (!options.predictor.empty()) {
     const SceneSpec scene = state->envs[0].MakeScene(options.prediction_horizon);
     PredictorConfig config = options.predictor_config;
-    if (config.atom.priors.empty() &&
-        std::all_of(scenario.agents.begin(), scenario.agents.end(), [](const AgentSpec& a) { return a.belief_prior; })) {
+    const auto has_prior = [](const AgentSpec& a) { return a.belief_prior.has_value(); };
+    if (config.atom.priors.empty() && std::all_of(scenario.agents.begin(), scenario.agents.end(), has_prior)) {
       for (const AgentSpec& a : scenario.agents) {
         config.atom.priors.push_back({a.belief_prior->v_max, a.belief_prior->preferred_distance});
       }

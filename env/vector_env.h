@@ -38,9 +38,10 @@
 // Prediction-augmented observations (options.predictor, e.g. "cv", "sf", "atom"). Every env
 // gets its own predictor of that kind (its θ̂ persists across the env's rounds, as in the
 // closed loop); game predictors start from the scenario's belief priors when every agent has
-// one and predictor_config sets no priors (atom-bench's rule). After each reset and step the env's joint state is observed and each human's
-// predicted positions at knots 1..H (H = prediction_horizon) are appended to the row: for every
-// human h in scenario order (the robot skipped), for k = 1..H: px, py — D grows by 2·H·(M−1).
+// one and predictor_config sets no priors (atom-bench's rule). After each reset and step the
+// env's joint state is observed and each human's predicted positions at knots 1..H
+// (H = prediction_horizon) are appended to the row: for every human h in scenario order (the
+// robot skipped), for k = 1..H: px, py — D grows by 2·H·(M−1).
 // A failed prediction (the solver gave up) repeats the human's observed position and counts in
 // prediction_failures.
 //
@@ -91,7 +92,8 @@ struct VectorBatch {
   std::vector<double> rewards;      // [N]
   std::vector<std::uint8_t> terminated, truncated, reached_goal, autoreset;  // [N]
   std::vector<std::int32_t> round, step, collisions;                        // [N]
-  // kSameStep only (kept zero otherwise): the ended episodes' last observation and info.
+  // kSameStep only (kept zero otherwise): the ended episodes' last observation and info, valid
+  // in the rows where final_valid is 1 (the other rows keep older values).
   std::vector<std::uint8_t> final_valid, final_reached_goal;        // [N]
   std::vector<float> final_observations;                            // [N, D]
   std::vector<std::int32_t> final_round, final_step, final_collisions;  // [N]

@@ -27,8 +27,8 @@ absl::Status FromTensor(const v1::Tensor& t, std::string_view field, std::int64_
                                   : (t.shape_size() == 2 && t.shape(0) == rows && t.shape(1) == cols);
   const std::int64_t count = cols == 0 ? rows : rows * cols;
   if (t.dtype() != DTypeOf<T>() || !shape_ok || t.data().size() != static_cast<size_t>(count) * sizeof(T)) {
-    return absl::InvalidArgumentError(absl::StrCat("VectorBatch.", std::string(field), ": dtype ", static_cast<int>(t.dtype()),
-                                                   ", ", t.shape_size(), " dims, ", t.data().size(),
+    return absl::InvalidArgumentError(absl::StrCat("VectorBatch.", std::string(field), ": dtype ",
+                                                   static_cast<int>(t.dtype()), ", ", t.shape_size(), " dims, ", t.data().size(),
                                                    " bytes do not match ", count, " elements of dtype ",
                                                    static_cast<int>(DTypeOf<T>())));
   }

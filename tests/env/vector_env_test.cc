@@ -280,7 +280,8 @@ TEST(VectorEnvTest, CreateValidatesOptions) {
   EXPECT_FALSE(VectorEnv::Create(s, {.num_envs = 2, .threads = 0}).ok());
   EXPECT_FALSE(VectorEnv::Create(s, {.num_envs = 2, .predictor = "cv", .prediction_horizon = 0}).ok());
   EXPECT_FALSE(VectorEnv::Create(s, {.num_envs = 2, .prediction_horizon = 3}).ok());
-  absl::StatusOr<VectorEnv> unknown = VectorEnv::Create(s, {.num_envs = 2, .predictor = "oracle", .prediction_horizon = 3});
+  absl::StatusOr<VectorEnv> unknown =
+      VectorEnv::Create(s, {.num_envs = 2, .predictor = "oracle", .prediction_horizon = 3});
   EXPECT_EQ(unknown.status().code(), absl::StatusCode::kInvalidArgument);
   EXPECT_NE(unknown.status().message().find("predictor"), std::string::npos);
 }

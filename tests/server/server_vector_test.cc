@@ -199,7 +199,8 @@ TEST_F(VectorServiceTest, CreateRefusesBadOptionsByName) {
     std::string field;
   };
   std::vector<Case> cases;
-  cases.push_back({Request("exchange", 0, v1::AUTORESET_MODE_NEXT_STEP), absl::StatusCode::kInvalidArgument, "num_envs"});
+  cases.push_back(
+      {Request("exchange", 0, v1::AUTORESET_MODE_NEXT_STEP), absl::StatusCode::kInvalidArgument, "num_envs"});
   cases.push_back({Request("exchange", 257, v1::AUTORESET_MODE_NEXT_STEP), absl::StatusCode::kInvalidArgument,
                    "--max-vector-envs"});
   cases.push_back({Request("exchange", 2, v1::AUTORESET_MODE_NEXT_STEP, 99), absl::StatusCode::kInvalidArgument,
