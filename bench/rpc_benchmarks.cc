@@ -8,6 +8,7 @@
 //   BM_RpcVectorStep/{unary,stream}/envs:N/threads:T  one VectorEnv batch of N envs stepped
 //                          by the server on T threads per round trip (RemoteVectorEnv);
 //                          items_per_second counts env-steps, comparable to BM_VectorEnvStep
+// ATOM_BENCH_WORKERS=N sets the server's worker count (default 2).
 // Steps: a go-to-goal robot; at the end of a round the next round is reset inside the timed
 // loop (as BM_EnvStep does). Observes: the observations of exchange round 1 (recorded once
 // with a go-to-goal robot) fed in order to a fresh predictor per round (created outside the
@@ -41,7 +42,8 @@ struct RpcFixture {
       auto* f = new RpcFixture();
       atom::server::ServerOptions options;
       options.listen = "127.0.0.1:0";
-      options.workers = 2;
+      const char* workers = std::getenv("ATOM_BENCH_WORKERS");  // default 2, as atomd on this machine
+      options.workers = workers != nullptr ? std::max(1, std::atoi(workers)) : 2;
       options.log_sink = [](std::string_view) {};
       f->server = *atom::server::Server::Start(options);
       atom::client::ClientOptions client;
