@@ -80,7 +80,8 @@ void ObstaclesToProto(const ObstacleMap& map, v1::Obstacles* proto);
 // the inline scenario exceeds limits.max_scenario_bytes; InvalidArgument for > kMaxAgents agents.
 absl::StatusOr<env::ScenarioSpec> ScenarioFromRequest(const v1::CreateEnvRequest& request, const ConvertLimits& limits);
 void EnvSpecToProto(const env::EnvSpec& spec, const env::ScenarioSpec& scenario, v1::EnvSpec* proto);
-absl::StatusOr<env::ResetOptions> ResetOptionsFromProto(const v1::ResetRequest& request);
+// ResetRequest.options and VectorResetRequest.options.
+absl::StatusOr<env::ResetOptions> ResetOptionsFromProto(const v1::ResetOptions& proto);
 // Exactly 2 finite values.
 absl::Status CheckAction(const v1::StepRequest& request);
 void ObservationToProto(const env::Observation& observation, v1::Observation* proto);

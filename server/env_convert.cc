@@ -132,15 +132,15 @@ void EnvSpecToProto(const env::EnvSpec& spec, const env::ScenarioSpec& scenario,
   proto->mutable_bounds()->set_solid(scenario.bounds.solid);
 }
 
-absl::StatusOr<env::ResetOptions> ResetOptionsFromProto(const v1::ResetRequest& request) {
+absl::StatusOr<env::ResetOptions> ResetOptionsFromProto(const v1::ResetOptions& proto) {
   env::ResetOptions options;
-  if (request.options().has_round()) {
-    if (request.options().round() > static_cast<std::uint32_t>(1 << 30)) {
-      return absl::InvalidArgumentError(absl::StrCat("options.round: ", request.options().round(), " is out of range"));
+  if (proto.has_round()) {
+    if (proto.round() > static_cast<std::uint32_t>(1 << 30)) {
+      return absl::InvalidArgumentError(absl::StrCat("options.round: ", proto.round(), " is out of range"));
     }
-    options.round = static_cast<int>(request.options().round());
+    options.round = static_cast<int>(proto.round());
   }
-  options.restart = request.options().restart();
+  options.restart = proto.restart();
   return options;
 }
 

@@ -147,7 +147,7 @@ absl::Status EnvServiceImpl::DoCreate(const grpc::CallbackServerContext* context
 
 std::optional<absl::Status> EnvServiceImpl::DoReset(const v1::ResetRequest& request, v1::ResetResponse* response,
                                                     bool may_block) {
-  absl::StatusOr<env::ResetOptions> options = ResetOptionsFromProto(request);
+  absl::StatusOr<env::ResetOptions> options = ResetOptionsFromProto(request.options());
   if (!options.ok()) return options.status();
   absl::StatusOr<Registry<EnvState>::Lease> lease = envs_.Find(request.env_id());
   if (!lease.ok()) return lease.status();
@@ -449,9 +449,7 @@ absl::Status EnvServiceImpl::DoCreateVector(const grpc::CallbackServerContext* c
 }
 
 absl::Status EnvServiceImpl::DoVectorReset(const v1::VectorResetRequest& request, v1::VectorResetResponse* response) {
-  v1::ResetRequest single;
-  *single.mutable_options() = request.options();
-  absl::StatusOr<env::ResetOptions> options = ResetOptionsFromProto(single);
+  absl::StatusOr<env::ResetOptions> options = ResetOptionsFromProto(request.options());
   if (!options.ok()) return options.status();
   absl::StatusOr<Registry<VectorEnvState>::Lease> lease = vector_envs_.Find(request.vector_env_id());
   if (!lease.ok()) return lease.status();
