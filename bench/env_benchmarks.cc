@@ -14,6 +14,7 @@
 
 #include "env/env.h"
 #include "env/scenario_loader.h"
+#include "bench/vector_actions.h"
 #include "env/vector_env.h"
 
 namespace {
@@ -55,21 +56,16 @@ void BM_VectorEnvStep(benchmark::State& state, const char* scenario) {
     return;
   }
   const int n = static_cast<int>(state.range(0));
-  absl::StatusOr<atom::env::VectorEnv> vec =
-      atom::env::VectorEnv::Create(*spec, {.num_envs = n, .threads = static_cast<int>(state.range(1))});
+  atom::env::VectorEnvOptions options;
+  options.num_envs = n;
+  options.threads = static_cast<int>(state.range(1));
+  absl::StatusOr<atom::env::VectorEnv> vec = atom::env::VectorEnv::Create(*spec, options);
   if (!vec.ok() || !vec->Reset(0).ok()) std::abort();
-  const int o = atom::env::ObsAgentOffset(vec->single_spec().robot);
+  const int robot = vec->single_spec().robot;
   const double vmax = vec->single_spec().robot_max_speed;
-  std::vector<double> actions(2 * n);
+  std::vector<double> actions;
   for (auto _ : state) {
-    const atom::env::VectorBatch& b = vec->batch();
-    for (int i = 0; i < n; ++i) {
-      const float* row = b.observations.data() + static_cast<std::ptrdiff_t>(i) * b.observation_size;
-      const double dx = row[o + 4] - row[o + 0], dy = row[o + 5] - row[o + 1];
-      const double d = std::max(1e-9, std::hypot(dx, dy));
-      actions[2 * i] = dx / d * std::min(vmax, d);
-      actions[2 * i + 1] = dy / d * std::min(vmax, d);
-    }
+    atom::bench::GoToGoalActions(vec->batch(), robot, vmax, &actions);
     absl::StatusOr<const atom::env::VectorBatch*> r = vec->Step(actions);
     if (!r.ok()) std::abort();
     benchmark::DoNotOptimize(r);

@@ -24,6 +24,7 @@
 #include "atom/predictors.h"
 #include "clients/cpp/env_client.h"
 #include "clients/cpp/predictor_client.h"
+#include "bench/vector_actions.h"
 #include "clients/cpp/vector_env_client.h"
 #include "env/env.h"
 #include "grpc/health/v1/health.grpc.pb.h"
@@ -107,18 +108,11 @@ void BM_RpcVectorStep(benchmark::State& state, bool stream) {
     return;
   }
   if (!(*vec)->Reset(0).ok()) std::abort();
-  const int o = atom::env::ObsAgentOffset(static_cast<int>((*vec)->created().spec().robot()));
+  const int robot = static_cast<int>((*vec)->created().spec().robot());
   const double vmax = (*vec)->created().spec().robot_max_speed();
-  std::vector<double> actions(2 * n);
+  std::vector<double> actions;
   for (auto _ : state) {
-    const atom::env::VectorBatch& b = (*vec)->batch();
-    for (int i = 0; i < n; ++i) {
-      const float* row = b.observations.data() + static_cast<std::ptrdiff_t>(i) * b.observation_size;
-      const double dx = row[o + 4] - row[o + 0], dy = row[o + 5] - row[o + 1];
-      const double d = std::max(1e-9, std::hypot(dx, dy));
-      actions[2 * i] = dx / d * std::min(vmax, d);
-      actions[2 * i + 1] = dy / d * std::min(vmax, d);
-    }
+    atom::bench::GoToGoalActions((*vec)->batch(), robot, vmax, &actions);
     absl::StatusOr<const atom::env::VectorBatch*> r = (*vec)->Step(actions);
     if (!r.ok()) {
       state.SkipWithError(std::string(r.status().message()).c_str());
