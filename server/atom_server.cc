@@ -135,6 +135,7 @@ void Server::Shutdown(absl::Duration grace) {
     if (stopped_ || server_ == nullptr) return;  // done, or never started (Start failed)
     stopping_ = true;
   }
+  core_->stopping.store(true);
   changed_.notify_all();
   const ServerStats before = stats();
   core_->log.Info("server_stopping", {{"grace_s", absl::ToDoubleSeconds(grace)},

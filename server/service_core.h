@@ -46,6 +46,9 @@ struct ServerCore {
   WorkerPool pool;
   ConvertLimits limits;
   std::atomic<std::int64_t> in_flight{0};  // calls whose work is queued or running
+  // Set when the server begins to shut down: long work (game solves) polls it between
+  // iterations and stops, so that --shutdown-grace bounds the exit.
+  std::atomic<bool> stopping{false};
 };
 
 grpc::Status ToGrpc(const absl::Status& status);
