@@ -45,8 +45,10 @@ inline constexpr int kMaxPlanHumans = 64;
 
 // --- generic -------------------------------------------------------------------------------
 
-// InvalidArgument naming the first float/double field (at any depth) that is NaN or ±Inf.
-absl::Status CheckFinite(const google::protobuf::Message& message);
+// Descriptor-driven checks of every field at any depth, so that no field is forgotten:
+// InvalidArgument naming the first float/double that is NaN or ±Inf, or the first enum value
+// the .proto does not declare (proto3 enums are open, so e.g. DetourSide 99 parses).
+absl::Status CheckFieldValues(const google::protobuf::Message& message);
 // InvalidArgument if a free-text label is too long.
 absl::Status CheckLabel(std::string_view field, const std::string& label, const ConvertLimits& limits);
 

@@ -16,56 +16,57 @@ using google::protobuf::Reflection;
 
 std::string Describe(double v) { return std::isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf"); }
 
-// Depth-first search for a non-finite float/double; on success *path holds the field path
-// from the innermost field outwards and *value the offending value.
-bool FindNonFinite(const Message& message, std::vector<std::string>* path, double* value) {
+// What is wrong with a scalar field's value, or "" if nothing: a float/double must be finite,
+// an enum value one the .proto declares (proto3 enums are open: any int32 parses).
+std::string ValueProblem(const Message& message, const FieldDescriptor* f, int index) {
+  const Reflection* r = message.GetReflection();
+  const bool repeated = f->is_repeated();
+  switch (f->cpp_type()) {
+    case FieldDescriptor::CPPTYPE_DOUBLE:
+    case FieldDescriptor::CPPTYPE_FLOAT: {
+      const double v = f->cpp_type() == FieldDescriptor::CPPTYPE_DOUBLE
+                           ? (repeated ? r->GetRepeatedDouble(message, f, index) : r->GetDouble(message, f))
+                           : (repeated ? r->GetRepeatedFloat(message, f, index) : r->GetFloat(message, f));
+      return std::isfinite(v) ? "" : absl::StrCat("not finite (", Describe(v), ")");
+    }
+    case FieldDescriptor::CPPTYPE_ENUM: {
+      const int v = repeated ? r->GetRepeatedEnumValue(message, f, index) : r->GetEnumValue(message, f);
+      if (f->enum_type()->FindValueByNumber(v) != nullptr) return "";
+      std::string names;
+      for (int i = 0; i < f->enum_type()->value_count(); ++i) {
+        const auto* value = f->enum_type()->value(i);
+        absl::StrAppend(&names, i == 0 ? "" : ", ", value->name(), " = ", value->number());
+      }
+      return absl::StrCat(v, " is not a value of ", f->enum_type()->full_name(), " (", names, ")");
+    }
+    default:
+      return "";
+  }
+}
+
+// Depth-first search for the first invalid scalar; on success *path holds the field path from
+// the innermost field outwards and *problem what is wrong with it.
+bool FindInvalidValue(const Message& message, std::vector<std::string>* path, std::string* problem) {
   const Reflection* reflection = message.GetReflection();
   std::vector<const FieldDescriptor*> fields;
   reflection->ListFields(message, &fields);
   for (const FieldDescriptor* f : fields) {
     const std::string& name = f->name();
-    switch (f->cpp_type()) {
-      case FieldDescriptor::CPPTYPE_DOUBLE:
-      case FieldDescriptor::CPPTYPE_FLOAT: {
-        const bool is_double = f->cpp_type() == FieldDescriptor::CPPTYPE_DOUBLE;
-        if (f->is_repeated()) {
-          const int n = reflection->FieldSize(message, f);
-          for (int i = 0; i < n; ++i) {
-            const double v = is_double ? reflection->GetRepeatedDouble(message, f, i)
-                                       : reflection->GetRepeatedFloat(message, f, i);
-            if (!std::isfinite(v)) {
-              path->push_back(absl::StrCat(name, "[", i, "]"));
-              *value = v;
-              return true;
-            }
-          }
-        } else {
-          const double v = is_double ? reflection->GetDouble(message, f) : reflection->GetFloat(message, f);
-          if (!std::isfinite(v)) {
-            path->push_back(name);
-            *value = v;
-            return true;
-          }
-        }
-        break;
-      }
-      case FieldDescriptor::CPPTYPE_MESSAGE: {
-        if (f->is_repeated()) {
-          const int n = reflection->FieldSize(message, f);
-          for (int i = 0; i < n; ++i) {
-            if (FindNonFinite(reflection->GetRepeatedMessage(message, f, i), path, value)) {
-              path->push_back(absl::StrCat(name, "[", i, "]"));
-              return true;
-            }
-          }
-        } else if (FindNonFinite(reflection->GetMessage(message, f), path, value)) {
-          path->push_back(name);
+    const int n = f->is_repeated() ? reflection->FieldSize(message, f) : 1;
+    for (int i = 0; i < n; ++i) {
+      const std::string element = f->is_repeated() ? absl::StrCat(name, "[", i, "]") : name;
+      if (f->cpp_type() == FieldDescriptor::CPPTYPE_MESSAGE) {
+        const Message& child =
+            f->is_repeated() ? reflection->GetRepeatedMessage(message, f, i) : reflection->GetMessage(message, f);
+        if (FindInvalidValue(child, path, problem)) {
+          path->push_back(element);
           return true;
         }
-        break;
+      } else if (std::string p = ValueProblem(message, f, i); !p.empty()) {
+        path->push_back(element);
+        *problem = std::move(p);
+        return true;
       }
-      default:
-        break;
     }
   }
   return false;
@@ -87,13 +88,13 @@ double TotalTurning(const Polygon& polygon) {
 
 }  // namespace
 
-absl::Status CheckFinite(const Message& message) {
+absl::Status CheckFieldValues(const Message& message) {
   std::vector<std::string> path;
-  double value = 0.0;
-  if (!FindNonFinite(message, &path, &value)) return absl::OkStatus();
+  std::string problem;
+  if (!FindInvalidValue(message, &path, &problem)) return absl::OkStatus();
   std::string field;
   for (auto it = path.rbegin(); it != path.rend(); ++it) absl::StrAppend(&field, field.empty() ? "" : ".", *it);
-  return absl::InvalidArgumentError(absl::StrCat(field, ": not finite (", Describe(value), ")"));
+  return absl::InvalidArgumentError(absl::StrCat(field, ": ", problem));
 }
 
 absl::Status CheckLabel(std::string_view field, const std::string& label, const ConvertLimits& limits) {

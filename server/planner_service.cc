@@ -15,7 +15,7 @@ grpc::ServerUnaryReactor* PlannerServiceImpl::Plan(grpc::CallbackServerContext* 
 
 absl::Status PlannerServiceImpl::DoPlan(const v1::PlanRequest& request, v1::PlanResponse* response) {
   const auto start = std::chrono::steady_clock::now();
-  if (absl::Status s = CheckFinite(request); !s.ok()) return s;
+  if (absl::Status s = CheckFieldValues(request); !s.ok()) return s;
   absl::StatusOr<PlanningProblem> problem = PlanningProblemFromProto(request);
   if (!problem.ok()) return problem.status();
   absl::StatusOr<SamplingMpcParams> params = PlannerParamsFromProto(request);

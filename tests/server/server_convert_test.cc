@@ -14,25 +14,25 @@
 namespace atom {
 namespace {
 
-TEST(ServerConvertTest, CheckFiniteNamesNestedRepeatedFields) {
+TEST(ServerConvertTest, CheckFieldValuesNamesNestedRepeatedFields) {
   v1::PlanRequest request;
-  EXPECT_TRUE(server::CheckFinite(request).ok());
+  EXPECT_TRUE(server::CheckFieldValues(request).ok());
   request.add_humans()->add_path_xy(1.0);
   v1::PredictedHuman* h = request.add_humans();
   h->add_path_xy(0.0);
   h->add_path_xy(0.0);
   h->add_path_xy(-INFINITY);
-  const absl::Status s = server::CheckFinite(request);
+  const absl::Status s = server::CheckFieldValues(request);
   EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
   EXPECT_EQ(s.message(), "humans[1].path_xy[2]: not finite (-inf)");
   v1::ObserveRequest observe;
   observe.mutable_observation()->add_agents();
   observe.mutable_observation()->add_agents()->mutable_velocity()->set_y(std::nan(""));
-  EXPECT_EQ(server::CheckFinite(observe).message(), "observation.agents[1].velocity.y: not finite (nan)");
+  EXPECT_EQ(server::CheckFieldValues(observe).message(), "observation.agents[1].velocity.y: not finite (nan)");
   v1::Observation floats;
   floats.add_flat(1.0f);
   floats.add_flat(std::numeric_limits<float>::infinity());
-  EXPECT_EQ(server::CheckFinite(floats).message(), "flat[1]: not finite (inf)");
+  EXPECT_EQ(server::CheckFieldValues(floats).message(), "flat[1]: not finite (inf)");
 }
 
 TEST(ServerConvertTest, AnEmptyConfigMeansTheLibraryDefaults) {
