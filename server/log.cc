@@ -1,5 +1,6 @@
 #include "server/log.h"
 
+#include <chrono>
 #include <cstdio>
 
 #include <nlohmann/json.hpp>
@@ -12,6 +13,8 @@ namespace atom::server {
 Logger::Logger(LogSink sink) : sink_(std::move(sink)) {}
 
 void Logger::Info(std::string_view event, std::initializer_list<LogField> fields) { Write("info", event, fields); }
+
+void Logger::Warn(std::string_view event, std::initializer_list<LogField> fields) { Write("warning", event, fields); }
 
 void Logger::Error(std::string_view event, std::initializer_list<LogField> fields) { Write("error", event, fields); }
 
@@ -32,6 +35,25 @@ void Logger::Write(std::string_view level, std::string_view event, std::initiali
     std::fprintf(stderr, "%s\n", text.c_str());
     std::fflush(stderr);
   }
+}
+
+bool LineBudget::Admit(std::int64_t* suppressed) {
+  const std::int64_t now =
+      std::chrono::duration_cast<std::chrono::seconds>(std::chrono::steady_clock::now().time_since_epoch()).count();
+  std::lock_guard<std::mutex> lock(mutex_);
+  *suppressed = 0;
+  if (now != window_) {
+    window_ = now;
+    admitted_ = 0;
+  }
+  if (admitted_ >= per_second_) {
+    ++refused_;
+    return false;
+  }
+  ++admitted_;
+  *suppressed = refused_;
+  refused_ = 0;
+  return true;
 }
 
 }  // namespace atom::server
