@@ -18,10 +18,17 @@ struct ServerOptions {
   int workers = 0;
   // Requests that may wait for a worker before new ones get RESOURCE_EXHAUSTED.
   int max_queue = 1024;
+  // Open streams (StepStream, VectorStepStream, ObserveStream) in total, and concurrent HTTP/2
+  // streams (calls) per client connection; beyond them RESOURCE_EXHAUSTED / the client waits.
+  int max_streams = 1024;
+  int max_streams_per_connection = 128;
   // Open environments / predictor sessions before CreateEnv / CreateSession get
   // RESOURCE_EXHAUSTED.
   int max_envs = 256;
   int max_sessions = 256;
+  // The same per client address (the peer's IP, port ignored); 0 = only the totals apply.
+  int max_envs_per_peer = 0;
+  int max_sessions_per_peer = 0;
   // Largest num_envs of one vector env (each of its N sub-envs counts against max_envs), and
   // the largest number of threads one vector env may step its batch with.
   int max_vector_envs = 256;

@@ -165,6 +165,60 @@ TEST_F(AtomdBinaryTest, BadFlagsExitWithTwo) {
   EXPECT_EQ(RunToExit({ATOMD_PATH, "--no-such-flag"}, dir_ / "stderr"), 2);
 }
 
+// Each value the hardening probes found accepted (or crashing) is now exit 2, naming the flag.
+TEST_F(AtomdBinaryTest, OutOfRangeAndNonFiniteFlagValuesExitWithTwoNamingTheFlag) {
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"--workers", "100000"}, "--workers"},
+      {{"--listen", "127.0.0.1:115735"}, "--listen"},
+      {{"--listen", ":50051"}, "--listen"},
+      {{"--listen", "localhost"}, "--listen"},
+      {{"--max-session-memory-mb", "1e30"}, "--max-session-memory-mb"},
+      {{"--idle-timeout", "nan"}, "--idle-timeout"},
+      {{"--shutdown-grace", "nan"}, "--shutdown-grace"},
+      {{"--shutdown-grace", "inf"}, "--shutdown-grace"},
+      {{"--max-observe-seconds", "-1"}, "--max-observe-seconds"},
+      {{"--max-streams", "0"}, "--max-streams"},
+  };
+  for (const auto& [flags, name] : cases) {
+    std::vector<std::string> args = {ATOMD_PATH};
+    args.insert(args.end(), flags.begin(), flags.end());
+    EXPECT_EQ(RunToExit(args, dir_ / "stderr"), 2) << flags[0] << " " << flags[1];
+    EXPECT_TRUE(absl::StrContains(Stderr(), name)) << Stderr();
+  }
+}
+
+// A security flag that is given never silently falls back: an empty path or a file without a
+// PEM block is exit 2 (it used to start a plaintext server, or one without client checks).
+TEST_F(AtomdBinaryTest, SecurityFlagsThatCannotTakeEffectExitWithTwo) {
+  std::ofstream(dir_ / "empty.pem");
+  std::ofstream(dir_ / "not.pem") << "not a certificate\n";
+  const std::string empty = (dir_ / "empty.pem").string();
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"--tls-cert", "", "--tls-key", ""}, "--tls-cert: empty path"},
+      {{"--auth-token-file", ""}, "--auth-token-file: empty path"},
+      {{"--tls-cert", (dir_ / "not.pem").string(), "--tls-key", (dir_ / "not.pem").string()}, "holds no PEM block"},
+      {{"--tls-client-ca", empty}, "--tls-client-ca"},
+  };
+  for (const auto& [flags, message] : cases) {
+    std::vector<std::string> args = {ATOMD_PATH, "--listen", "127.0.0.1:0"};
+    args.insert(args.end(), flags.begin(), flags.end());
+    EXPECT_EQ(RunToExit(args, dir_ / "stderr"), 2) << flags[0];
+    EXPECT_TRUE(absl::StrContains(Stderr(), message)) << Stderr();
+  }
+}
+
+TEST_F(AtomdBinaryTest, ListeningOnEveryInterfaceWithoutTlsAndTokenWarns) {
+  Child child = Spawn({ATOMD_PATH, "--listen", "0.0.0.0:0"}, dir_ / "stderr");
+  ASSERT_GT(child.pid, 0);
+  ASSERT_TRUE(absl::StartsWith(ReadLine(child.stdout_fd, std::chrono::seconds(20)), "atomd listening on "));
+  ASSERT_EQ(kill(child.pid, SIGTERM), 0);
+  EXPECT_EQ(WaitExit(child.pid, std::chrono::seconds(20)), 0);
+  close(child.stdout_fd);
+  const std::string log = Stderr();
+  EXPECT_TRUE(absl::StrContains(log, R"("level":"warning","event":"insecure_listen")")) << log;
+  EXPECT_TRUE(absl::StrContains(log, "without TLS and client authentication")) << log;
+}
+
 TEST_F(AtomdBinaryTest, AnAddressInUseExitsWithOne) {
   Child first = Spawn({ATOMD_PATH, "--listen", "127.0.0.1:0"}, dir_ / "stderr");
   const std::string line = ReadLine(first.stdout_fd, std::chrono::seconds(20));
