@@ -2,8 +2,11 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
+#include <mutex>
 #include <utility>
 
+#include <google/protobuf/stubs/logging.h>
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
@@ -26,6 +29,12 @@ absl::Status CheckOptions(const ServerOptions& o) {
   if (o.max_queue < 1) return absl::InvalidArgumentError("--max-queue: must be >= 1");
   if (o.max_envs < 1) return absl::InvalidArgumentError("--max-envs: must be >= 1");
   if (o.max_sessions < 1) return absl::InvalidArgumentError("--max-sessions: must be >= 1");
+  if (o.max_envs_per_peer < 0) return absl::InvalidArgumentError("--max-envs-per-peer: must be >= 0");
+  if (o.max_sessions_per_peer < 0) return absl::InvalidArgumentError("--max-sessions-per-peer: must be >= 0");
+  if (o.max_streams < 1) return absl::InvalidArgumentError("--max-streams: must be >= 1");
+  if (o.max_streams_per_connection < 1) {
+    return absl::InvalidArgumentError("--max-streams-per-connection: must be >= 1");
+  }
   if (o.max_vector_envs < 1 || o.max_vector_envs > env::kMaxVectorEnvs) {
     return absl::InvalidArgumentError(absl::StrCat("--max-vector-envs: must be in 1..", env::kMaxVectorEnvs));
   }
@@ -48,12 +57,36 @@ absl::Status CheckOptions(const ServerOptions& o) {
   return absl::OkStatus();
 }
 
+bool IsWildcardHost(const std::string& listen) {
+  const size_t colon = listen.rfind(':');
+  const std::string host = colon == std::string::npos ? listen : listen.substr(0, colon);
+  return host.empty() || host == "0.0.0.0" || host == "[::]" || host == "::";
+}
+
 // The host to dial for a listen address: wildcards become the loopback address.
 std::string DialHost(const std::string& listen) {
+  if (IsWildcardHost(listen)) return "127.0.0.1";
   const size_t colon = listen.rfind(':');
-  std::string host = colon == std::string::npos ? listen : listen.substr(0, colon);
-  if (host.empty() || host == "0.0.0.0" || host == "[::]" || host == "::") return "127.0.0.1";
-  return host;
+  return colon == std::string::npos ? listen : listen.substr(0, colon);
+}
+
+// protobuf reports some problems (an unparseable message inside gRPC, for one) through its own
+// logger, which prints "[libprotobuf ERROR …]" lines to stderr. They go to the JSON log of the
+// most recently started server instead.
+std::mutex protobuf_log_mutex;
+Logger* protobuf_log_target = nullptr;
+
+void ProtobufLogHandler(google::protobuf::LogLevel level, const char* filename, int line,
+                        const std::string& message) {
+  std::lock_guard<std::mutex> lock(protobuf_log_mutex);
+  const std::string where = absl::StrCat(filename == nullptr ? "?" : filename, ":", line);
+  if (protobuf_log_target == nullptr) {
+    std::fprintf(stderr, "[libprotobuf %d %s] %s\n", static_cast<int>(level), where.c_str(), message.c_str());
+    return;
+  }
+  const bool error = level >= google::protobuf::LOGLEVEL_ERROR;
+  const std::initializer_list<LogField> fields = {{"where", where}, {"message", message}};
+  error ? protobuf_log_target->Error("protobuf", fields) : protobuf_log_target->Warn("protobuf", fields);
 }
 
 }  // namespace
@@ -91,6 +124,8 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   // gRPC enables SO_REUSEPORT by default: a second atomd on the same port would silently share
   // the traffic. One server per address.
   builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
+  // HTTP/2 SETTINGS_MAX_CONCURRENT_STREAMS: calls one connection may have open at once.
+  builder.AddChannelArgument(GRPC_ARG_MAX_CONCURRENT_STREAMS, options.max_streams_per_connection);
   builder.SetMaxReceiveMessageSize(options.max_message_bytes);
   builder.SetMaxSendMessageSize(options.max_message_bytes);
   server->server_ = builder.BuildAndStart();
@@ -103,6 +138,11 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
         "' (address in use, not a local address, or unreadable TLS key/certificate)"));
   }
   server->address_ = absl::StrCat(DialHost(options.listen), ":", server->port_);
+  {
+    std::lock_guard<std::mutex> lock(protobuf_log_mutex);
+    protobuf_log_target = &core.log;
+    google::protobuf::SetLogHandler(&ProtobufLogHandler);
+  }
   grpc::HealthCheckServiceInterface* health = server->server_->GetHealthCheckService();
   if (health != nullptr) {
     health->SetServingStatus(true);
@@ -121,10 +161,28 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
                  {"max_envs", static_cast<std::int64_t>(options.max_envs)},
                  {"max_sessions", static_cast<std::int64_t>(options.max_sessions)},
                  {"idle_timeout_s", absl::ToDoubleSeconds(options.idle_timeout)}});
+  // Reachable from other hosts, and either plaintext or open to any client: say so loudly.
+  const bool client_authenticated = !options.auth_token.empty() || !options.tls_client_ca_pem.empty();
+  if (IsWildcardHost(options.listen) && (!tls || !client_authenticated)) {
+    const std::string missing = !tls && !client_authenticated ? "TLS and client authentication"
+                                : !tls                         ? "TLS (the bearer token crosses the network in clear)"
+                                                               : "client authentication";
+    core.log.Warn("insecure_listen",
+                  {{"listen", options.listen},
+                   {"message", absl::StrCat("listening on every interface without ", missing,
+                                            ": use --tls-cert/--tls-key with --auth-token-file or --tls-client-ca "
+                                            "(deploy/README.md, 'Secure setup')")}});
+  }
   return server;
 }
 
-Server::~Server() { Shutdown(absl::ZeroDuration()); }
+Server::~Server() {
+  Shutdown(absl::ZeroDuration());
+  if (core_ != nullptr) {
+    std::lock_guard<std::mutex> lock(protobuf_log_mutex);
+    if (protobuf_log_target == &core_->log) protobuf_log_target = nullptr;
+  }
+}
 
 bool Server::tls() const { return !core_->options.tls_cert_pem.empty(); }
 
@@ -146,6 +204,8 @@ void Server::Shutdown(absl::Duration grace) {
     health->SetServingStatus(false);
     for (const char* name : kServiceNames) health->SetServingStatus(name, false);
   }
+  // Streams waiting for their client's next request end now; busy ones after their response.
+  core_->streams.EndIdle();
   // Stops accepting, lets in-flight calls finish until the deadline, then cancels the rest;
   // returns once every reactor is done (their work runs on the still-running pool).
   server_->Shutdown(std::chrono::system_clock::now() + absl::ToChronoNanoseconds(std::max(grace, absl::ZeroDuration())));
@@ -174,6 +234,7 @@ ServerStats Server::stats() const {
   s.sessions = predictor_service_->size();
   s.in_flight = core_->in_flight.load();
   s.session_bytes = predictor_service_->reserved_bytes();
+  s.streams = core_->streams.size();
   return s;
 }
 

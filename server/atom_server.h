@@ -49,6 +49,7 @@ struct ServerStats {
   int sessions = 0;
   std::int64_t in_flight = 0;  // calls whose work is queued or running
   std::int64_t session_bytes = 0;
+  int streams = 0;  // open StepStream / VectorStepStream / ObserveStream calls
 };
 
 class Server {

@@ -11,7 +11,10 @@
 namespace atom::server {
 
 PredictorServiceImpl::PredictorServiceImpl(ServerCore& core)
-    : core_(core), sessions_("session", "session_id", core.options.max_sessions) {}
+    : core_(core), sessions_("session", "session_id", core.options.max_sessions) {
+  InstallCheckedStream(v1::PredictorService::service_full_name(), "ObserveStream",
+                       [this](grpc::CallbackServerContext* context) { return OpenObserveStream(context); });
+}
 
 grpc::ServerUnaryReactor* PredictorServiceImpl::ListPredictors(grpc::CallbackServerContext* context,
                                                                const v1::ListPredictorsRequest* request,
@@ -37,8 +40,7 @@ grpc::ServerUnaryReactor* PredictorServiceImpl::Observe(grpc::CallbackServerCont
                   [this, request, response, received] { return DoObserve(*request, response, received); });
 }
 
-grpc::ServerBidiReactor<v1::ObserveRequest, v1::ObserveResponse>* PredictorServiceImpl::ObserveStream(
-    grpc::CallbackServerContext* context) {
+RawBidiReactor* PredictorServiceImpl::OpenObserveStream(grpc::CallbackServerContext* context) {
   return new StreamReactor<v1::ObserveRequest, v1::ObserveResponse>(
       core_, context, "PredictorService/ObserveStream",
       [this](const v1::ObserveRequest& request, v1::ObserveResponse* response,
@@ -63,7 +65,7 @@ bool PredictorServiceImpl::Reserve(std::int64_t bytes) {
 absl::Status PredictorServiceImpl::DoCreate(const grpc::CallbackServerContext* context,
                                             const v1::CreateSessionRequest& request,
                                             v1::CreateSessionResponse* response) {
-  if (absl::Status s = CheckFinite(request); !s.ok()) return s;
+  if (absl::Status s = CheckFieldValues(request); !s.ok()) return s;
   if (absl::Status s = CheckLabel("client_label", request.client_label(), core_.limits); !s.ok()) return s;
   const std::vector<std::string>& kinds = PredictorKinds();
   if (std::find(kinds.begin(), kinds.end(), request.predictor()) == kinds.end()) {
@@ -124,7 +126,7 @@ absl::Status PredictorServiceImpl::DoCreate(const grpc::CallbackServerContext* c
 
 absl::Status PredictorServiceImpl::DoObserve(const v1::ObserveRequest& request, v1::ObserveResponse* response,
                                              std::chrono::steady_clock::time_point received) {
-  if (absl::Status s = CheckFinite(request); !s.ok()) return s;
+  if (absl::Status s = CheckFieldValues(request); !s.ok()) return s;
   absl::StatusOr<Registry<SessionState>::Lease> lease = sessions_.Find(request.session_id());
   if (!lease.ok()) return lease.status();
   if (absl::Status s = lease->Lock(); !s.ok()) return s;

@@ -22,7 +22,7 @@
 
 namespace atom::server {
 
-class PredictorServiceImpl final : public v1::PredictorService::CallbackService {
+class PredictorServiceImpl final : public CheckedStreams<v1::PredictorService::CallbackService> {
  public:
   explicit PredictorServiceImpl(ServerCore& core);
 
@@ -33,8 +33,8 @@ class PredictorServiceImpl final : public v1::PredictorService::CallbackService 
                                           v1::CreateSessionResponse* response) override;
   grpc::ServerUnaryReactor* Observe(grpc::CallbackServerContext* context, const v1::ObserveRequest* request,
                                     v1::ObserveResponse* response) override;
-  grpc::ServerBidiReactor<v1::ObserveRequest, v1::ObserveResponse>* ObserveStream(
-      grpc::CallbackServerContext* context) override;
+  // Served raw (see StreamReactor), in place of the generated typed handler.
+  RawBidiReactor* OpenObserveStream(grpc::CallbackServerContext* context);
   grpc::ServerUnaryReactor* CloseSession(grpc::CallbackServerContext* context, const v1::CloseSessionRequest* request,
                                          v1::CloseSessionResponse* response) override;
 

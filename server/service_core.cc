@@ -1,7 +1,13 @@
 #include "server/service_core.h"
 
 #include <algorithm>
+#include <cstdio>
+#include <cstdlib>
 #include <thread>
+
+#include <google/protobuf/descriptor.h>
+
+#include "absl/strings/ascii.h"
 
 namespace atom::server {
 namespace {
@@ -28,10 +34,19 @@ ServerCore::ServerCore(const ServerOptions& options_in)
   limits.max_vector_threads = options.max_vector_threads;
 }
 
+std::string StatusMessageForWire(const absl::Status& status) {
+  // HTTP/2 stacks built on nghttp2 (Node's among them) drop a grpc-message header with leading
+  // or trailing whitespace, leaving the client an empty message. Messages echo client input
+  // (a parser's "got: " with nothing after it), so every message is normalised here.
+  std::string message(absl::StripAsciiWhitespace(status.message()));
+  if (message.empty()) message = std::string(StatusCodeName(status.code()));
+  return message;
+}
+
 grpc::Status ToGrpc(const absl::Status& status) {
   if (status.ok()) return grpc::Status::OK;
   // absl and gRPC share the canonical code numbering.
-  return grpc::Status(static_cast<grpc::StatusCode>(status.code()), std::string(status.message()));
+  return grpc::Status(static_cast<grpc::StatusCode>(status.code()), StatusMessageForWire(status));
 }
 
 std::string_view StatusCodeName(absl::StatusCode code) {
@@ -73,6 +88,12 @@ bool Authorized(const ServerCore& core, const grpc::CallbackServerContext* conte
   return ok;
 }
 
+std::string PeerKey(std::string_view peer) {
+  if (!peer.starts_with("ipv4:") && !peer.starts_with("ipv6:")) return std::string(peer);
+  const size_t colon = peer.rfind(':');
+  return colon <= 5 ? std::string(peer) : std::string(peer.substr(0, colon));
+}
+
 absl::Status BusyStatus(const ServerCore& core) {
   return absl::ResourceExhaustedError(absl::StrCat("server busy: ", core.pool.queued(), " requests queued for ",
                                                    core.pool.threads(), " workers (--workers, --max-queue); retry later"));
@@ -80,6 +101,9 @@ absl::Status BusyStatus(const ServerCore& core) {
 
 void LogRpcError(ServerCore& core, std::string_view method, const grpc::CallbackServerContext* context,
                  const absl::Status& status) {
+  std::int64_t suppressed = 0;
+  if (!core.rpc_error_lines.Admit(&suppressed)) return;
+  if (suppressed > 0) core.log.Error("rpc_errors_suppressed", {{"count", suppressed}});
   core.log.Error("rpc_error", {{"method", std::string(method)},
                                {"code", std::string(StatusCodeName(status.code()))},
                                {"message", std::string(status.message())},
@@ -124,6 +148,42 @@ grpc::ServerUnaryReactor* RunUnary(ServerCore& core, grpc::CallbackServerContext
     reactor->Finish(ToGrpc(status));
   }
   return reactor;
+}
+
+bool StreamSet::Add(Member* member) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (static_cast<int>(members_.size()) >= max_streams_) return false;
+  members_.push_back(member);
+  return true;
+}
+
+void StreamSet::Remove(Member* member) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  members_.erase(std::remove(members_.begin(), members_.end(), member), members_.end());
+}
+
+void StreamSet::EndIdle() {
+  // Under the lock: a member cannot be removed (and deleted) while it is being ended.
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (Member* member : members_) member->EndIfIdle();
+}
+
+int StreamSet::size() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return static_cast<int>(members_.size());
+}
+
+int MethodIndex(std::string_view service, std::string_view method) {
+  const google::protobuf::ServiceDescriptor* descriptor =
+      google::protobuf::DescriptorPool::generated_pool()->FindServiceByName(std::string(service));
+  const google::protobuf::MethodDescriptor* m =
+      descriptor == nullptr ? nullptr : descriptor->FindMethodByName(std::string(method));
+  if (m == nullptr) {
+    std::fprintf(stderr, "atomd: no method %s/%s in the linked .proto descriptors\n", std::string(service).c_str(),
+                 std::string(method).c_str());
+    std::abort();  // a programming error, found by every test that starts a server
+  }
+  return m->index();
 }
 
 }  // namespace atom::server

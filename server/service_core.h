@@ -12,9 +12,11 @@
 //  - The one exception: a call may offer a non-blocking fast path (`try_inline`), run on the
 //    reactor thread, which either completes the call or declines (returns nullopt) and the
 //    call goes to the pool as usual. EnvService uses it for steps and resets of cheap
-//    scenarios (physics_substeps × agents ≤ 64) when the env's lock is free: a Box2D step of
-//    a few µs costs less than the hand-off to a worker thread, which on this project's VMs is
-//    the dominant cost of a round trip. It never waits for a lock and never runs a solver.
+//    scenarios when the env's lock is free: a Box2D step of a few µs costs less than the
+//    hand-off to a worker thread, which on this project's VMs is the dominant cost of a round
+//    trip. Cheap = a small estimated work (sub-steps × bodies and walls × social-force
+//    humans, server/env_service.cc StepWork) and no step or reset of that env measured slower
+//    than 200 µs so far. It never waits for a lock and never runs a solver.
 //  - A full queue answers RESOURCE_EXHAUSTED at once; work whose call was cancelled while
 //    queued (client deadline, disconnect, server shutdown) is skipped.
 #pragma once
@@ -25,8 +27,10 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <grpcpp/grpcpp.h>
+#include <grpcpp/impl/codegen/server_callback_handlers.h>
 
 #include "absl/functional/any_invocable.h"
 #include "absl/status/status.h"
@@ -38,12 +42,40 @@
 
 namespace atom::server {
 
+// The open streams, so that a shutdown can end the idle ones at once (a stream waiting for
+// its client's next request would otherwise hold the shutdown for the whole grace) and so
+// that their number is bounded (--max-streams).
+class StreamSet {
+ public:
+  class Member {
+   public:
+    virtual ~Member() = default;
+    // Ends the stream with UNAVAILABLE if it is waiting for a request; a busy stream ends
+    // after its current response instead (it sees ServerCore::stopping).
+    virtual void EndIfIdle() = 0;
+  };
+  explicit StreamSet(int max_streams) : max_streams_(max_streams) {}
+  // False (and nothing added) when max_streams are open.
+  bool Add(Member* member);
+  void Remove(Member* member);
+  void EndIdle();
+  int size() const;
+  int max_streams() const { return max_streams_; }
+
+ private:
+  const int max_streams_;
+  mutable std::mutex mutex_;
+  std::vector<Member*> members_;
+};
+
 struct ServerCore {
   explicit ServerCore(const ServerOptions& options);
 
   const ServerOptions options;
   Logger log;
+  LineBudget rpc_error_lines{kRpcErrorLinesPerSecond};
   WorkerPool pool;
+  StreamSet streams{options.max_streams};
   ConvertLimits limits;
   std::atomic<std::int64_t> in_flight{0};  // calls whose work is queued or running
   // Set when the server begins to shut down: long work (game solves) polls it between
@@ -51,17 +83,24 @@ struct ServerCore {
   std::atomic<bool> stopping{false};
 };
 
+// The one conversion of our statuses to gRPC's. The message is stripped of leading and trailing
+// whitespace (and replaced by the code's name if nothing is left): see StatusMessageForWire.
 grpc::Status ToGrpc(const absl::Status& status);
+std::string StatusMessageForWire(const absl::Status& status);
 std::string_view StatusCodeName(absl::StatusCode code);
 
 // Whether the call carries the server's bearer token (always true without --auth-token-file).
 // Constant-time comparison; the token is never logged.
 bool Authorized(const ServerCore& core, const grpc::CallbackServerContext* context);
 
+// The client's address without its port ("ipv4:10.0.0.7:52114" → "ipv4:10.0.0.7"): the key of
+// the per-client quotas (--max-envs-per-peer, --max-sessions-per-peer).
+std::string PeerKey(std::string_view peer);
+
 // RESOURCE_EXHAUSTED: the worker pool's queue is full.
 absl::Status BusyStatus(const ServerCore& core);
 
-// One rpc_error log line.
+// One rpc_error log line (rate-limited: see LineBudget).
 void LogRpcError(ServerCore& core, std::string_view method, const grpc::CallbackServerContext* context,
                  const absl::Status& status);
 
@@ -75,8 +114,15 @@ grpc::ServerUnaryReactor* RunUnary(ServerCore& core, grpc::CallbackServerContext
 // Bidirectional streams of one request → one response, strictly in order: one read
 // outstanding at a time, each request handled on the worker pool, its response written, then
 // the next read. The first failing request ends the stream with its status.
+//
+// The stream is served raw (grpc::ByteBuffer both ways) and parsed here, because gRPC's typed
+// streams report an unparseable message exactly like the client's half-close: the stream
+// would end with OK, dropping the rest. Here a malformed message ends it with
+// INVALID_ARGUMENT naming its position. InstallCheckedStream puts it in place of the
+// generated handler.
 template <typename Request, typename Response>
-class StreamReactor final : public grpc::ServerBidiReactor<Request, Response> {
+class StreamReactor final : public grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>,
+                            public StreamSet::Member {
  public:
   using Handler = absl::AnyInvocable<absl::Status(const Request&, Response*, std::chrono::steady_clock::time_point)>;
   // The fast path: completes the request without blocking, or declines with nullopt.
@@ -93,23 +139,42 @@ class StreamReactor final : public grpc::ServerBidiReactor<Request, Response> {
       Fail(absl::UnauthenticatedError("missing or wrong bearer token (metadata 'authorization: Bearer <token>')"));
       return;
     }
-    this->StartRead(&request_);
+    if (core_.stopping.load()) {
+      Fail(absl::UnavailableError("the server is shutting down"));
+      return;
+    }
+    if (!core_.streams.Add(this)) {
+      Fail(absl::ResourceExhaustedError(absl::StrCat("too many open streams: ", core_.streams.max_streams(),
+                                                     " (--max-streams); close one or use unary calls")));
+      return;
+    }
+    registered_ = true;
+    Read();
   }
 
   void OnReadDone(bool ok) override {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      reading_ = false;
+      if (finished_) return;  // ended by EndIfIdle while the read was pending
+    }
     if (!ok) {  // the client closed its side (or the call ended)
-      this->Finish(grpc::Status::OK);
+      FinishOnce(grpc::Status::OK);
+      return;
+    }
+    ++messages_;
+    request_.Clear();
+    if (!grpc::SerializationTraits<Request>::Deserialize(&read_buffer_, &request_).ok()) {
+      Fail(absl::InvalidArgumentError(absl::StrCat("message ", messages_, " of the stream is not a valid ",
+                                                   Request::descriptor()->full_name(),
+                                                   " (unparseable protobuf): the stream ends here")));
       return;
     }
     const auto received = std::chrono::steady_clock::now();
     if (inline_handler_ && !core_.options.before_work_for_testing) {
       response_.Clear();
       if (std::optional<absl::Status> status = inline_handler_(request_, &response_); status.has_value()) {
-        if (!status->ok()) {
-          Fail(*status);
-        } else {
-          this->StartWrite(&response_);
-        }
+        status->ok() ? Write() : Fail(*status);
         return;
       }
     }
@@ -124,11 +189,7 @@ class StreamReactor final : public grpc::ServerBidiReactor<Request, Response> {
         status = handler_(request_, &response_, received);
       }
       core_.in_flight.fetch_sub(1);
-      if (!status.ok()) {
-        Fail(status);
-        return;
-      }
-      this->StartWrite(&response_);
+      status.ok() ? Write() : Fail(status);
     });
     if (!queued) {
       core_.in_flight.fetch_sub(1);
@@ -138,18 +199,63 @@ class StreamReactor final : public grpc::ServerBidiReactor<Request, Response> {
 
   void OnWriteDone(bool ok) override {
     if (!ok) {
-      this->Finish(grpc::Status(grpc::StatusCode::CANCELLED, "the stream was closed"));
+      FinishOnce(grpc::Status(grpc::StatusCode::CANCELLED, "the stream was closed"));
       return;
     }
-    this->StartRead(&request_);
+    if (core_.stopping.load()) {
+      FinishOnce(ToGrpc(absl::UnavailableError("the server is shutting down")));
+      return;
+    }
+    Read();
   }
 
-  void OnDone() override { delete this; }
+  void EndIfIdle() override {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (!reading_ || finished_) return;
+      finished_ = true;
+    }
+    this->Finish(ToGrpc(absl::UnavailableError("the server is shutting down")));
+  }
+
+  void OnDone() override {
+    if (registered_) core_.streams.Remove(this);
+    delete this;
+  }
 
  private:
+  void Read() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (finished_) return;
+      reading_ = true;
+    }
+    this->StartRead(&read_buffer_);
+  }
+
+  void Write() {
+    bool own_buffer = false;
+    write_buffer_.Clear();
+    const grpc::Status serialised = grpc::SerializationTraits<Response>::Serialize(response_, &write_buffer_, &own_buffer);
+    if (!serialised.ok()) {
+      Fail(absl::InternalError(absl::StrCat("cannot serialise the response: ", serialised.error_message())));
+      return;
+    }
+    this->StartWrite(&write_buffer_);
+  }
+
   void Fail(const absl::Status& status) {
     LogRpcError(core_, method_, context_, status);
-    this->Finish(ToGrpc(status));
+    FinishOnce(ToGrpc(status));
+  }
+
+  void FinishOnce(const grpc::Status& status) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (finished_) return;
+      finished_ = true;
+    }
+    this->Finish(status);
   }
 
   ServerCore& core_;
@@ -157,8 +263,33 @@ class StreamReactor final : public grpc::ServerBidiReactor<Request, Response> {
   const std::string method_;
   Handler handler_;
   InlineHandler inline_handler_;
+  bool registered_ = false;
+  std::mutex mutex_;
+  bool reading_ = false;   // a read is pending (the stream is idle)
+  bool finished_ = false;  // Finish was called
+  std::int64_t messages_ = 0;
+  grpc::ByteBuffer read_buffer_;
+  grpc::ByteBuffer write_buffer_;
   Request request_;
   Response response_;
+};
+
+// The index of `method` in `service` (the order of the .proto, which gRPC's generated code uses).
+int MethodIndex(std::string_view service, std::string_view method);
+
+// Replaces the generated (typed) handler of the bidirectional streaming `method` of `service`
+// (e.g. "atom.v1.EnvService", "StepStream") with `make_reactor`'s raw one. Call from the
+// constructor of the service implementation, which passes itself as `target`.
+using RawBidiReactor = grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>;
+template <typename Service>
+class CheckedStreams : public Service {
+ protected:
+  void InstallCheckedStream(std::string_view service, std::string_view method,
+                            std::function<RawBidiReactor*(grpc::CallbackServerContext*)> make_reactor) {
+    this->MarkMethodRawCallback(
+        MethodIndex(service, method),
+        new grpc::internal::CallbackBidiHandler<grpc::ByteBuffer, grpc::ByteBuffer>(std::move(make_reactor)));
+  }
 };
 
 }  // namespace atom::server
