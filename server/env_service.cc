@@ -1,6 +1,9 @@
 #include "server/env_service.h"
 
+#include <algorithm>
+#include <chrono>
 #include <utility>
+#include <variant>
 
 #include "absl/strings/str_cat.h"
 #include "absl/cleanup/cleanup.h"
@@ -35,6 +38,28 @@ std::optional<absl::Status> LockForCall(Lease& lease, bool may_block) {
   return absl::OkStatus();
 }
 
+// The work of one step, in Box2D body/contact and social-force pair updates: every sub-step
+// moves every body and tests it against the walls, and each social-force human sums forces
+// from every other agent and every wall. The most social-force humans of any round count.
+std::int64_t StepWork(const env::ScenarioSpec& scenario) {
+  std::int64_t social_force = 0;
+  for (const env::RoundSpec& round : scenario.rounds) {
+    std::int64_t n = 0;
+    for (const env::HumanBehaviorSpec& h : round.humans) {
+      n += std::holds_alternative<env::SocialForceBehaviorParams>(h.model) ? 1 : 0;
+    }
+    social_force = std::max(social_force, n);
+  }
+  const std::int64_t bodies = scenario.num_agents() + static_cast<std::int64_t>(scenario.walls.size());
+  return scenario.physics_substeps * bodies * (1 + social_force);
+}
+
+// Steps of at most this much work may run on a reactor thread (the paper's scenarios: 12–28).
+constexpr std::int64_t kInlineStepWork = 64;
+// A step (or reset) measured slower than this sends the env to the workers for good, whatever
+// the estimate said: a reactor thread must never be held up.
+constexpr std::chrono::microseconds kInlineStepTime(200);
+
 // Room for a RenderResponse's non-image fields and framing (bytes).
 constexpr std::int64_t kRenderResponseOverhead = 1024;
 
@@ -45,7 +70,11 @@ EnvServiceImpl::EnvServiceImpl(ServerCore& core, PredictorServiceImpl& predictor
       predictors_(predictors),
       envs_("env", "env_id", core.options.max_envs),
       vector_envs_("venv", "vector_env_id", core.options.max_envs),
-      slots_(core.options.max_envs) {
+      slots_(core.options.max_envs, core.options.max_envs_per_peer) {
+  InstallCheckedStream(v1::EnvService::service_full_name(), "StepStream",
+                       [this](grpc::CallbackServerContext* context) { return OpenStepStream(context); });
+  InstallCheckedStream(v1::EnvService::service_full_name(), "VectorStepStream",
+                       [this](grpc::CallbackServerContext* context) { return OpenVectorStepStream(context); });
   for (const std::string& name : env::BuiltinScenarioNames()) {
     absl::StatusOr<env::ScenarioSpec> spec = env::LoadScenario(name);
     if (!spec.ok()) continue;  // a broken built-in is reported by CreateEnv
@@ -87,8 +116,7 @@ grpc::ServerUnaryReactor* EnvServiceImpl::Step(grpc::CallbackServerContext* cont
       [this, request, response] { return DoStep(*request, response, false); });
 }
 
-grpc::ServerBidiReactor<v1::StepRequest, v1::StepResponse>* EnvServiceImpl::StepStream(
-    grpc::CallbackServerContext* context) {
+RawBidiReactor* EnvServiceImpl::OpenStepStream(grpc::CallbackServerContext* context) {
   return new StreamReactor<v1::StepRequest, v1::StepResponse>(
       core_, context, "EnvService/StepStream",
       [this](const v1::StepRequest& request, v1::StepResponse* response, std::chrono::steady_clock::time_point) {
@@ -112,12 +140,25 @@ grpc::ServerUnaryReactor* EnvServiceImpl::Render(grpc::CallbackServerContext* co
 
 absl::Status EnvServiceImpl::DoCreate(const grpc::CallbackServerContext* context, const v1::CreateEnvRequest& request,
                                       v1::CreateEnvResponse* response) {
-  if (absl::Status s = CheckFinite(request); !s.ok()) return s;
+  if (absl::Status s = CheckFieldValues(request); !s.ok()) return s;
   if (absl::Status s = CheckLabel("client_label", request.client_label(), core_.limits); !s.ok()) return s;
-  if (absl::Status s = slots_.Take(1); !s.ok()) return s;  // before the expensive part
-  bool keep_slot = false;
+  std::optional<v1::CreateEnvResponse> replay;
+  if (absl::Status s = create_ids_.Begin(request.request_id(), FingerprintWithoutRequestId(request), &replay);
+      !s.ok()) {
+    return s;
+  }
+  if (replay.has_value()) {  // a retry of a create that succeeded: the same env, nothing new
+    *response = *std::move(replay);
+    return absl::OkStatus();
+  }
+  bool created = false;
+  absl::Cleanup forget_id = [&] {
+    if (!created) create_ids_.Abandon(request.request_id());
+  };
+  const std::string peer = PeerKey(context->peer());
+  if (absl::Status s = slots_.Take(peer, 1); !s.ok()) return s;  // before the expensive part
   absl::Cleanup give_back = [&] {
-    if (!keep_slot) slots_.Give(1);
+    if (!created) slots_.Give(peer, 1);
   };
   absl::StatusOr<env::ScenarioSpec> scenario = ScenarioFromRequest(request, core_.limits);
   if (!scenario.ok()) return scenario.status();
@@ -126,19 +167,31 @@ absl::Status EnvServiceImpl::DoCreate(const grpc::CallbackServerContext* context
   EnvState state{*std::move(env), std::nullopt};
   if (request.has_seed()) state.first_seed = request.seed();
   state.render_scene = std::make_shared<const env::RenderScene>(env::RenderSceneFromScenario(state.env.Scenario()));
-  // A step costs about physics_substeps × agents Box2D/behaviour updates: a few µs when small.
-  state.cheap = state.env.Scenario().physics_substeps * state.env.Scenario().num_agents() <= 64;
+  state.cheap = StepWork(state.env.Scenario()) <= kInlineStepWork;
+  state.request_id = request.request_id();
+  state.peer = peer;
+  const bool cheap = state.cheap;
   const env::EnvSpec spec = state.env.Spec();
   v1::EnvSpec spec_proto;
   EnvSpecToProto(spec, state.env.Scenario(), &spec_proto);
+  // A reply the transport cannot send must not leave an env behind that nobody can find.
+  constexpr std::int64_t kReplyOverhead = 256;  // env_id and framing
+  if (const auto bytes = static_cast<std::int64_t>(spec_proto.ByteSizeLong()) + kReplyOverhead;
+      bytes > core_.options.max_message_bytes) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "the env's EnvSpec is ", bytes, " bytes, more than the server's message limit of ",
+        core_.options.max_message_bytes, " bytes (--max-message-bytes): no env was created"));
+  }
   absl::StatusOr<Registry<EnvState>::EntryPtr> entry = envs_.Add(std::move(state), request.client_label());
   if (!entry.ok()) return entry.status();
-  keep_slot = true;
+  created = true;
   response->set_env_id((*entry)->id);
   *response->mutable_spec() = std::move(spec_proto);
+  create_ids_.Done(request.request_id(), *response);
   core_.log.Info("env_created", {{"env_id", (*entry)->id},
                                  {"scenario", spec.scenario},
                                  {"agents", static_cast<std::int64_t>(spec.agents.size())},
+                                 {"inline_steps", cheap},
                                  {"label", request.client_label()},
                                  {"peer", context->peer()},
                                  {"open_envs", static_cast<std::int64_t>(envs_.size())}});
@@ -159,9 +212,12 @@ std::optional<absl::Status> EnvServiceImpl::DoReset(const v1::ResetRequest& requ
   } else if (!state.reset_once) {
     seed = state.first_seed;
   }
+  const auto start = std::chrono::steady_clock::now();
   absl::StatusOr<env::ResetResult> result = state.env.Reset(seed, *options);
+  if (std::chrono::steady_clock::now() - start > kInlineStepTime) state.cheap = false;
   if (!result.ok()) return result.status();
   state.reset_once = true;
+  state.last_step.reset();
   RecordTrails(*result->observation, /*reset=*/true, &state.trails);
   response->set_env_id(request.env_id());
   response->set_step(static_cast<std::uint32_t>(result->observation->step));
@@ -177,8 +233,13 @@ std::optional<absl::Status> EnvServiceImpl::DoStep(const v1::StepRequest& reques
   if (!lease.ok()) return lease.status();
   if (std::optional<absl::Status> locked = LockForCall(*lease, may_block); !locked || !locked->ok()) return locked;
   EnvState& state = lease->value();
+  if (request.has_expected_step()) {
+    if (std::optional<absl::Status> s = CheckExpectedStep(request, state, response); s.has_value()) return s;
+  }
+  const auto start = std::chrono::steady_clock::now();
   absl::StatusOr<env::StepResult> result =
       state.env.Step(absl::MakeConstSpan(request.action().data(), static_cast<size_t>(request.action_size())));
+  if (std::chrono::steady_clock::now() - start > kInlineStepTime) state.cheap = false;
   if (!result.ok()) return result.status();
   ++state.steps;
   RecordTrails(*result->observation, /*reset=*/false, &state.trails);
@@ -189,14 +250,39 @@ std::optional<absl::Status> EnvServiceImpl::DoStep(const v1::StepRequest& reques
   response->set_terminated(result->terminated);
   response->set_truncated(result->truncated);
   StepInfoToProto(*result->info, response->mutable_info());
+  if (request.has_expected_step()) {
+    if (!state.last_step.has_value()) state.last_step.emplace();
+    state.last_step->from = request.expected_step();
+    state.last_step->action.assign(request.action().begin(), request.action().end());
+    state.last_step->response = *response;
+  } else {
+    state.last_step.reset();
+  }
   return absl::OkStatus();
+}
+
+std::optional<absl::Status> EnvServiceImpl::CheckExpectedStep(const v1::StepRequest& request, const EnvState& state,
+                                                              v1::StepResponse* response) {
+  const std::uint32_t at = state.reset_once ? static_cast<std::uint32_t>(state.env.observation().step) : 0;
+  if (request.expected_step() == at) return std::nullopt;  // apply it
+  const auto& last = state.last_step;
+  if (last.has_value() && last->from == request.expected_step() && at == last->from + 1 &&
+      std::equal(last->action.begin(), last->action.end(), request.action().begin(), request.action().end())) {
+    *response = last->response;  // the retry of the step just applied: its response again
+    return absl::OkStatus();
+  }
+  return absl::FailedPreconditionError(absl::StrCat(
+      "expected_step: the request expects the env at step ", request.expected_step(), ", it is at step ", at,
+      state.reset_once ? "" : " (not reset yet)",
+      " (a step applied twice or skipped; only the retry of the last step applied is answered again)"));
 }
 
 absl::Status EnvServiceImpl::DoClose(const v1::CloseEnvRequest& request, v1::CloseEnvResponse* response) {
   absl::StatusOr<Registry<EnvState>::EntryPtr> entry = envs_.Remove(request.env_id());
   if (!entry.ok()) return entry.status();
+  create_ids_.Forget((*entry)->value.request_id);
   // Remove() marked it closed under its mutex: no call is using it any more.
-  slots_.Give(1);
+  slots_.Give((*entry)->value.peer, 1);
   response->set_steps((*entry)->value.steps);
   core_.log.Info("env_closed", {{"env_id", (*entry)->id},
                                 {"reason", std::string("client")},
@@ -206,7 +292,7 @@ absl::Status EnvServiceImpl::DoClose(const v1::CloseEnvRequest& request, v1::Clo
 }
 
 absl::Status EnvServiceImpl::DoRender(const v1::RenderRequest& request, v1::RenderResponse* response) {
-  if (absl::Status s = CheckFinite(request); !s.ok()) return s;
+  if (absl::Status s = CheckFieldValues(request); !s.ok()) return s;
   absl::StatusOr<env::RenderOptions> options = RenderOptionsFromProto(request.options());
   if (!options.ok()) return options.status();
   // The session's prediction first, under the session's lock alone (never two locks at once).
@@ -289,7 +375,8 @@ absl::Status EnvServiceImpl::DoRender(const v1::RenderRequest& request, v1::Rend
 
 void EnvServiceImpl::ReclaimIdle(std::int64_t timeout_ns) {
   for (const auto& entry : envs_.TakeIdle(timeout_ns)) {
-    slots_.Give(1);
+    slots_.Give(entry->value.peer, 1);
+    create_ids_.Forget(entry->value.request_id);
     core_.log.Info("env_reclaimed",
                    {{"env_id", entry->id},
                     {"reason", std::string("idle")},
@@ -298,7 +385,7 @@ void EnvServiceImpl::ReclaimIdle(std::int64_t timeout_ns) {
                     {"open_envs", static_cast<std::int64_t>(envs_.size())}});
   }
   for (const auto& entry : vector_envs_.TakeIdle(timeout_ns)) {
-    slots_.Give(entry->value.vector.num_envs());
+    slots_.Give(entry->value.peer, entry->value.vector.num_envs());
     core_.log.Info("vector_env_reclaimed",
                    {{"vector_env_id", entry->id},
                     {"reason", std::string("idle")},
@@ -310,13 +397,14 @@ void EnvServiceImpl::ReclaimIdle(std::int64_t timeout_ns) {
 
 void EnvServiceImpl::CloseAll() {
   for (const auto& entry : vector_envs_.TakeAll()) {
-    slots_.Give(entry->value.vector.num_envs());
+    slots_.Give(entry->value.peer, entry->value.vector.num_envs());
     core_.log.Info("vector_env_closed", {{"vector_env_id", entry->id},
                                          {"reason", std::string("shutdown")},
                                          {"steps", static_cast<std::int64_t>(entry->value.steps)}});
   }
   for (const auto& entry : envs_.TakeAll()) {
-    slots_.Give(1);
+    slots_.Give(entry->value.peer, 1);
+    create_ids_.Forget(entry->value.request_id);
     core_.log.Info("env_closed", {{"env_id", entry->id},
                                   {"reason", std::string("shutdown")},
                                   {"steps", static_cast<std::int64_t>(entry->value.steps)}});
@@ -325,21 +413,34 @@ void EnvServiceImpl::CloseAll() {
 
 // --- vector environments ---------------------------------------------------------------------
 
-absl::Status EnvServiceImpl::SlotBudget::Take(int count) {
+absl::Status EnvServiceImpl::SlotBudget::Take(const std::string& peer, int count) {
   std::lock_guard<std::mutex> lock(mutex_);
+  const std::string more =
+      count == 1 ? "1 more" : absl::StrCat(count, " more (a vector env counts each sub-env)");
   if (used_ + count > max_) {
-    return absl::ResourceExhaustedError(absl::StrCat(
-        "too many open envs: ", count == 1 ? "1 more" : absl::StrCat(count, " more (a vector env counts each sub-env)"),
-        " would exceed the server's limit of ", max_, " (--max-envs; ", used_,
-        " in use): close some, or wait for idle ones to be reclaimed"));
+    return absl::ResourceExhaustedError(absl::StrCat("too many open envs: ", more,
+                                                     " would exceed the server's limit of ", max_, " (--max-envs; ",
+                                                     used_, " in use): close some, or wait for idle ones to be reclaimed"));
   }
+  int& mine = used_by_peer_[peer];
+  if (max_per_peer_ > 0 && mine + count > max_per_peer_) {
+    const int held = mine;
+    if (held == 0) used_by_peer_.erase(peer);
+    return absl::ResourceExhaustedError(absl::StrCat("too many open envs from this client (", peer, "): ", more,
+                                                     " would exceed the per-client limit of ", max_per_peer_,
+                                                     " (--max-envs-per-peer; ", held, " held): close some"));
+  }
+  mine += count;
   used_ += count;
   return absl::OkStatus();
 }
 
-void EnvServiceImpl::SlotBudget::Give(int count) {
+void EnvServiceImpl::SlotBudget::Give(const std::string& peer, int count) {
   std::lock_guard<std::mutex> lock(mutex_);
   used_ -= count;
+  if (auto it = used_by_peer_.find(peer); it != used_by_peer_.end() && (it->second -= count) <= 0) {
+    used_by_peer_.erase(it);
+  }
 }
 
 int EnvServiceImpl::SlotBudget::used() const {
@@ -370,8 +471,7 @@ grpc::ServerUnaryReactor* EnvServiceImpl::VectorStep(grpc::CallbackServerContext
                   [this, request, response] { return DoVectorStep(*request, response); });
 }
 
-grpc::ServerBidiReactor<v1::VectorStepRequest, v1::VectorStepResponse>* EnvServiceImpl::VectorStepStream(
-    grpc::CallbackServerContext* context) {
+RawBidiReactor* EnvServiceImpl::OpenVectorStepStream(grpc::CallbackServerContext* context) {
   return new StreamReactor<v1::VectorStepRequest, v1::VectorStepResponse>(
       core_, context, "EnvService/VectorStepStream",
       [this](const v1::VectorStepRequest& request, v1::VectorStepResponse* response,
@@ -388,14 +488,15 @@ grpc::ServerUnaryReactor* EnvServiceImpl::CloseVectorEnv(grpc::CallbackServerCon
 absl::Status EnvServiceImpl::DoCreateVector(const grpc::CallbackServerContext* context,
                                             const v1::CreateVectorEnvRequest& request,
                                             v1::CreateVectorEnvResponse* response) {
-  if (absl::Status s = CheckFinite(request); !s.ok()) return s;
+  if (absl::Status s = CheckFieldValues(request); !s.ok()) return s;
   if (absl::Status s = CheckLabel("client_label", request.client_label(), core_.limits); !s.ok()) return s;
   absl::StatusOr<env::VectorEnvOptions> options = VectorEnvOptionsFromProto(request, core_.limits);
   if (!options.ok()) return options.status();
-  if (absl::Status s = slots_.Take(options->num_envs); !s.ok()) return s;  // before the expensive part
+  const std::string peer = PeerKey(context->peer());
+  if (absl::Status s = slots_.Take(peer, options->num_envs); !s.ok()) return s;  // before the expensive part
   bool keep_slots = false;
   absl::Cleanup give_back = [&] {
-    if (!keep_slots) slots_.Give(options->num_envs);
+    if (!keep_slots) slots_.Give(peer, options->num_envs);
   };
   absl::StatusOr<env::ScenarioSpec> scenario = ScenarioFromVectorRequest(request, core_.limits);
   if (!scenario.ok()) return scenario.status();
@@ -410,6 +511,7 @@ absl::Status EnvServiceImpl::DoCreateVector(const grpc::CallbackServerContext* c
         core_.options.max_message_bytes, " (--max-message-bytes): use fewer envs or a shorter prediction horizon"));
   }
   VectorEnvState state{*std::move(vector), std::nullopt};
+  state.peer = peer;
   if (request.has_seed()) state.first_seed = request.seed();
   const env::VectorEnv& v = state.vector;
   response->set_num_envs(static_cast<std::uint32_t>(v.num_envs()));
@@ -489,7 +591,7 @@ absl::Status EnvServiceImpl::DoCloseVector(const v1::CloseVectorEnvRequest& requ
                                            v1::CloseVectorEnvResponse* response) {
   absl::StatusOr<Registry<VectorEnvState>::EntryPtr> entry = vector_envs_.Remove(request.vector_env_id());
   if (!entry.ok()) return entry.status();
-  slots_.Give((*entry)->value.vector.num_envs());
+  slots_.Give((*entry)->value.peer, (*entry)->value.vector.num_envs());
   response->set_steps((*entry)->value.steps);
   core_.log.Info("vector_env_closed", {{"vector_env_id", (*entry)->id},
                                        {"reason", std::string("client")},

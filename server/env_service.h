@@ -13,6 +13,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -25,6 +26,7 @@
 #include "env/vector_env.h"
 #include "server/predictor_service.h"
 #include "server/registry.h"
+#include "server/request_ids.h"
 #include "server/service_core.h"
 
 namespace atom::server {
@@ -32,7 +34,7 @@ namespace atom::server {
 // Trail points per agent Render draws at most (the most recent ones of the round).
 inline constexpr int kMaxTrailPoints = 512;
 
-class EnvServiceImpl final : public v1::EnvService::CallbackService {
+class EnvServiceImpl final : public CheckedStreams<v1::EnvService::CallbackService> {
  public:
   // `predictors`: whose sessions Render may draw; must outlive this service.
   EnvServiceImpl(ServerCore& core, PredictorServiceImpl& predictors);
@@ -45,7 +47,8 @@ class EnvServiceImpl final : public v1::EnvService::CallbackService {
                                   v1::ResetResponse* response) override;
   grpc::ServerUnaryReactor* Step(grpc::CallbackServerContext* context, const v1::StepRequest* request,
                                  v1::StepResponse* response) override;
-  grpc::ServerBidiReactor<v1::StepRequest, v1::StepResponse>* StepStream(grpc::CallbackServerContext* context) override;
+  // Served raw (see StreamReactor), in place of the generated typed handler.
+  RawBidiReactor* OpenStepStream(grpc::CallbackServerContext* context);
   grpc::ServerUnaryReactor* CloseEnv(grpc::CallbackServerContext* context, const v1::CloseEnvRequest* request,
                                      v1::CloseEnvResponse* response) override;
   grpc::ServerUnaryReactor* Render(grpc::CallbackServerContext* context, const v1::RenderRequest* request,
@@ -58,8 +61,7 @@ class EnvServiceImpl final : public v1::EnvService::CallbackService {
                                         v1::VectorResetResponse* response) override;
   grpc::ServerUnaryReactor* VectorStep(grpc::CallbackServerContext* context, const v1::VectorStepRequest* request,
                                        v1::VectorStepResponse* response) override;
-  grpc::ServerBidiReactor<v1::VectorStepRequest, v1::VectorStepResponse>* VectorStepStream(
-      grpc::CallbackServerContext* context) override;
+  RawBidiReactor* OpenVectorStepStream(grpc::CallbackServerContext* context);
   grpc::ServerUnaryReactor* CloseVectorEnv(grpc::CallbackServerContext* context,
                                            const v1::CloseVectorEnvRequest* request,
                                            v1::CloseVectorEnvResponse* response) override;
@@ -78,11 +80,22 @@ class EnvServiceImpl final : public v1::EnvService::CallbackService {
     std::optional<std::uint64_t> first_seed;  // CreateEnv's seed, for the first Reset without one
     bool reset_once = false;
     std::uint64_t steps = 0;
-    bool cheap = false;  // steps may run inline on a reactor thread (server/service_core.h)
+    // Steps may run inline on a reactor thread (server/service_core.h): set at creation from
+    // the estimated work of a step, cleared for good by the first step or reset measured slow.
+    bool cheap = false;
     std::shared_ptr<const env::RenderScene> render_scene{};  // built once: the scenario is fixed
     // Per agent, positions since the last Reset, oldest first; at most 2·kMaxTrailPoints
     // (trimmed to the last kMaxTrailPoints when full: amortised O(1) per step).
     std::vector<Path2> trails{};
+    std::string request_id{};  // CreateEnv's, forgotten when the env closes
+    std::string peer{};        // PeerKey of the creator, whose slot this env holds
+    // The last step applied with an expected_step, replayed to a retry of that very request.
+    struct AppliedStep {
+      std::uint32_t from = 0;
+      std::vector<double> action;
+      v1::StepResponse response;
+    };
+    std::optional<AppliedStep> last_step{};
   };
 
   // A vector env (env/vector_env.h). Its calls always run on the worker pool.
@@ -92,20 +105,25 @@ class EnvServiceImpl final : public v1::EnvService::CallbackService {
     bool reset_once = false;
     std::uint64_t steps = 0;
     std::vector<double> actions{};  // the decoded batch, reused
+    std::string peer{};             // PeerKey of the creator, whose slots this holds
   };
 
-  // --max-envs counts envs and vector sub-envs together.
+  // --max-envs counts envs and vector sub-envs together; --max-envs-per-peer the same per
+  // client address (PeerKey), so that one client cannot take every slot.
   class SlotBudget {
    public:
-    explicit SlotBudget(int max) : max_(max) {}
-    absl::Status Take(int count);  // RESOURCE_EXHAUSTED if fewer than count are free
-    void Give(int count);
+    SlotBudget(int max, int max_per_peer) : max_(max), max_per_peer_(max_per_peer) {}
+    // RESOURCE_EXHAUSTED if fewer than count are free in total or for this peer.
+    absl::Status Take(const std::string& peer, int count);
+    void Give(const std::string& peer, int count);
     int used() const;
 
    private:
     const int max_;
+    const int max_per_peer_;
     mutable std::mutex mutex_;
     int used_ = 0;
+    std::map<std::string, int> used_by_peer_;
   };
 
   absl::Status DoCreateVector(const grpc::CallbackServerContext* context, const v1::CreateVectorEnvRequest& request,
@@ -121,6 +139,10 @@ class EnvServiceImpl final : public v1::EnvService::CallbackService {
   // may_block = false: the reactor's fast path; nullopt if the step would wait for the env's
   // lock or is not cheap (the call then goes to the pool with may_block = true).
   std::optional<absl::Status> DoStep(const v1::StepRequest& request, v1::StepResponse* response, bool may_block);
+  // A StepRequest with expected_step: nullopt = apply it; OK = *response holds the replayed
+  // response of that very step; an error = answer it.
+  static std::optional<absl::Status> CheckExpectedStep(const v1::StepRequest& request, const EnvState& state,
+                                                       v1::StepResponse* response);
   absl::Status DoClose(const v1::CloseEnvRequest& request, v1::CloseEnvResponse* response);
   absl::Status DoRender(const v1::RenderRequest& request, v1::RenderResponse* response);
 
@@ -129,6 +151,7 @@ class EnvServiceImpl final : public v1::EnvService::CallbackService {
   Registry<EnvState> envs_;
   Registry<VectorEnvState> vector_envs_;
   SlotBudget slots_;
+  RequestIds<v1::CreateEnvResponse> create_ids_;
   v1::ListScenariosResponse scenarios_;  // built once
 };
 
