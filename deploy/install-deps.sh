@@ -23,7 +23,7 @@ build_packages=(
   libeigen3-dev libbox2d-dev libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libcli11-dev libcairo2-dev
   # python client, plots and their tests (Debian's packages; PyPI is not used)
-  python3 python3-grpcio python3-protobuf python3-numpy python3-matplotlib python3-pytest
+  python3 python3-grpcio python3-protobuf python3-numpy python3-matplotlib python3-pytest python3-h2
   # tests: TLS certificates generated at test time; the deployment manifests' YAML check
   openssl python3-yaml
 )

@@ -12,7 +12,7 @@ atom_add_test(closed_loop_client_test closed_loop_client_test.cc LIBS atom_serve
 # The Python client atom_gym (clients/python): pytest with Debian's /usr/bin/python3, one ctest
 # per test file, each against a real atomd the tests start on a free port. atomd and the stubs
 # (atom_python_stubs) are part of ALL.
-foreach(suite env spaces predictor planner errors registration vector_env train_ppo)
+foreach(suite env spaces predictor planner errors registration vector_env train_ppo wire retries)
   add_test(NAME python_${suite}_test
     COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider
             ${PROJECT_SOURCE_DIR}/clients/python/tests/test_${suite}.py)

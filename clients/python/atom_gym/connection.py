@@ -15,6 +15,7 @@ A :class:`Connection` may be shared by several clients (``AtomEnv``, ``Predictor
 import dataclasses
 import os
 import threading
+import time
 
 import grpc
 
@@ -68,10 +69,13 @@ class Connection:
         max_message_bytes: largest message sent or received.
         wait_for_ready: True: a call waits (within its deadline) for an unreachable server
             instead of failing at once with UNAVAILABLE.
+        retries: how often call_retrying() repeats a call that failed with UNAVAILABLE or
+            DEADLINE_EXCEEDED (>= 0); only for calls made safe to repeat (CreateEnv with a
+            request_id, Step with an expected_step).
     """
 
     def __init__(self, address=DEFAULT_ADDRESS, *, token=None, tls=False, timeout=DEFAULT_TIMEOUT,
-                 max_message_bytes=64 << 20, wait_for_ready=False):
+                 max_message_bytes=64 << 20, wait_for_ready=False, retries=3):
         if not isinstance(address, str) or not address:
             raise ValueError(f"address: expected 'host:port', got {address!r}")
         timeout = float(timeout)
@@ -81,8 +85,11 @@ class Connection:
             raise ValueError("token: must be a non-empty string or None")
         if token is not None and any(c in token.strip() for c in "\r\n"):
             raise ValueError("token: must be one line")
+        if isinstance(retries, bool) or not isinstance(retries, int) or not 0 <= retries <= 100:
+            raise ValueError(f"retries: expected an int in [0, 100], got {retries!r}")
         self.address = address
         self.timeout = timeout
+        self.retries = retries
         self.wait_for_ready = bool(wait_for_ready)
         self._metadata = (("authorization", f"Bearer {token.strip()}"),) if token else ()
         options = [("grpc.max_send_message_length", int(max_message_bytes)),
@@ -123,6 +130,20 @@ class Connection:
                        metadata=self._metadata, wait_for_ready=self.wait_for_ready)
         except grpc.RpcError as e:
             raise errors.from_rpc_error(e, method) from None
+
+    def call_retrying(self, method, rpc, request, timeout=None):
+        """call(), repeated up to ``retries`` times (backoff 50 ms, doubling) while it fails
+        with UNAVAILABLE or DEADLINE_EXCEEDED. Only for requests the server answers at most
+        once (a request_id or expected_step): a repeat may reach a server that already did it."""
+        delay = 0.05
+        for attempt in range(self.retries + 1):
+            try:
+                return self.call(method, rpc, request, timeout)
+            except (errors.UnavailableError, errors.DeadlineExceededError):
+                if attempt == self.retries:
+                    raise
+            time.sleep(delay)
+            delay = min(2 * delay, 2.0)
 
     def health(self, service="", timeout=None):
         """grpc.health.v1 Check: "SERVING", "NOT_SERVING", ... (raises AtomError)."""

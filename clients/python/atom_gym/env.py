@@ -27,6 +27,7 @@ Observations are float32 arrays of ``observation_space.shape`` = (3 + 8·N,):
 import os
 import pathlib
 import threading
+import uuid
 
 import numpy as np
 
@@ -196,7 +197,8 @@ class AtomEnv(_EnvBase):
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not \
                     lo <= value <= MAX_RENDER_SIDE:
                 raise ValueError(f"{name}: expected an int in [{lo}, {MAX_RENDER_SIDE}], got {value!r}")
-        request = env_pb2.CreateEnvRequest(client_label=str(client_label))
+        # request_id: a retried CreateEnv (call_retrying) finds the env its lost reply created.
+        request = env_pb2.CreateEnvRequest(client_label=str(client_label), request_id=uuid.uuid4().hex)
         _scenario_request(scenario, scenario_text, request)
         if seed is not None:
             request.seed = _check_seed(seed)
@@ -208,7 +210,7 @@ class AtomEnv(_EnvBase):
         self._env_id = ""
         self._conn, self._owns_conn = _connection.resolve(address, token=token, tls=tls, timeout=timeout)
         try:
-            response = self._conn.call("EnvService/CreateEnv", self._conn.env.CreateEnv, request)
+            response = self._conn.call_retrying("EnvService/CreateEnv", self._conn.env.CreateEnv, request)
         except BaseException:
             if self._owns_conn:
                 self._conn.close()
@@ -220,6 +222,7 @@ class AtomEnv(_EnvBase):
         self.action_space = spaces.box_from_proto(self._spec.action_space, "action_space")
         self.metadata = dict(self.metadata, render_fps=1.0 / self._spec.dt if self._spec.dt > 0 else 1)
         self._observation = None  # atom.v1.Observation of the current knot
+        self._step = 0  # the env's step as last answered: StepRequest.expected_step
         self._render_session_id = ""
         self._render_prediction = None
 
@@ -308,6 +311,7 @@ class AtomEnv(_EnvBase):
         super().reset(seed=seed)
         response = self._conn.call("EnvService/Reset", self._conn.env.Reset, request)
         self._observation = response.observation
+        self._step = response.step
         return self._flat(response.observation), _reset_info(response.info, response.observation)
 
     def step(self, action):
@@ -317,9 +321,11 @@ class AtomEnv(_EnvBase):
             values = np.asarray(action, dtype=np.float64).reshape(-1)
         except (TypeError, ValueError) as e:
             raise errors.InvalidArgumentError(f"action: not numeric ({e})", method="AtomEnv.step") from None
-        request = env_pb2.StepRequest(env_id=self._env_id, action=values.tolist())
-        response = self._conn.call("EnvService/Step", self._conn.env.Step, request)
+        # expected_step: a step retried after a lost reply is answered again, not applied twice.
+        request = env_pb2.StepRequest(env_id=self._env_id, action=values.tolist(), expected_step=self._step)
+        response = self._conn.call_retrying("EnvService/Step", self._conn.env.Step, request)
         self._observation = response.observation
+        self._step = response.step
         return (self._flat(response.observation), float(response.reward), bool(response.terminated),
                 bool(response.truncated), _step_info(response.info, response.observation))
 
