@@ -19,3 +19,4 @@ add_test(NAME deploy_check
           --binaries $<TARGET_FILE:atomd> $<TARGET_FILE:atom-health> $<TARGET_FILE:atom-bench>)
 # Mutation fuzzing of every request type (seeded: the same requests every run).
 atom_add_test(server_fuzz_test server_fuzz_test.cc LIBS atom_server atom_client)
+atom_add_test(server_hardening_test server_hardening_test.cc LIBS atom_server atom_client)
