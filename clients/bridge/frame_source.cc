@@ -3,6 +3,8 @@
 #include "clients/bridge/frame_source.h"
 
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 
 #include "absl/strings/ascii.h"
 #include "absl/strings/str_cat.h"
@@ -55,9 +57,50 @@ bool RecordingSource::Next(SourceFrame* frame) {
   return true;
 }
 
+JsonLinesSource::LineRead JsonLinesSource::ReadLine() {
+  line_.clear();
+  bool too_long = false;
+  char chunk[4096];
+  for (;;) {
+    // istream::getline stores at most sizeof chunk - 1 bytes; a longer line sets failbit
+    // without eofbit, and the rest follows in the next chunks. A read error (EISDIR, EIO) sets
+    // badbit (the sentry catches what the streambuf throws).
+    errno = 0;
+    in_->getline(chunk, sizeof chunk);
+    const std::streamsize got = in_->gcount();
+    if (in_->bad()) return LineRead::kError;
+    const bool delimited = !in_->fail() && !in_->eof();
+    const std::size_t stored = static_cast<std::size_t>(got) - (delimited ? 1 : 0);
+    if (!too_long && line_.size() + stored > kMaxLineBytes) {
+      too_long = true;
+      line_.clear();
+      line_.shrink_to_fit();
+    }
+    if (!too_long) line_.append(chunk, stored);
+    if (delimited) return too_long ? LineRead::kTooLong : LineRead::kLine;
+    if (in_->eof()) {  // the last line without a newline, or the end
+      if (got == 0 && line_.empty() && !too_long) return LineRead::kEnd;
+      return too_long ? LineRead::kTooLong : LineRead::kLine;
+    }
+    in_->clear();  // a chunk of a long line
+  }
+}
+
 bool JsonLinesSource::Next(SourceFrame* frame) {
-  while (std::getline(*in_, line_)) {
+  if (!status_.ok()) return false;
+  for (;;) {
+    const LineRead read = ReadLine();
+    if (read == LineRead::kEnd) return false;
+    if (read == LineRead::kError) {
+      status_ = absl::DataLossError(absl::StrCat(name_, ": read error after line ", line_number_, ": ",
+                                                 errno != 0 ? std::strerror(errno) : "I/O error"));
+      return false;
+    }
     ++line_number_;
+    if (read == LineRead::kTooLong) {
+      LogLine(absl::StrCat(name_, ":", line_number_, ": longer than ", kMaxLineBytes, " bytes (line skipped)"));
+      continue;
+    }
     if (absl::StripAsciiWhitespace(line_).empty()) continue;
     absl::StatusOr<SourceFrame> parsed = ParseJsonFrame(line_, previous_time_);
     if (!parsed.ok()) {
@@ -69,7 +112,6 @@ bool JsonLinesSource::Next(SourceFrame* frame) {
     previous_time_ = frame->time;
     return true;
   }
-  return false;
 }
 
 }  // namespace atom::bridge

@@ -9,7 +9,9 @@
 //                  It also knows every agent's last position in the file (--oracle-goals) and
 //                  the median time step between frames (the CSV default of --dt).
 //  JsonLinesSource JSON lines read as they come (a live tracker on stdin, or a file), schema in
-//                  json_frame.h; a bad line is reported as SOURCE:LINE: reason and skipped.
+//                  json_frame.h; a bad line (not JSON, a number beyond double's range, a field
+//                  missing or of the wrong type, longer than kMaxLineBytes) is reported as
+//                  SOURCE:LINE: reason and skipped. A read error ends the source (status()).
 //
 // Sources are read by one thread (the reader) and never shared.
 #pragma once
@@ -31,8 +33,10 @@ enum class SourceFormat { kSgan, kCsv, kJsonLines };
 class FrameSource {
  public:
   virtual ~FrameSource() = default;
-  // The next frame; false at the end of the source.
+  // The next frame; false at the end of the source (or after a read error: see status()).
   virtual bool Next(SourceFrame* frame) = 0;
+  // Not OK once the source could not be read any further (the frames before it were given).
+  virtual absl::Status status() const { return absl::OkStatus(); }
 };
 
 struct Recording {
@@ -56,12 +60,21 @@ class RecordingSource final : public FrameSource {
 
 class JsonLinesSource final : public FrameSource {
  public:
+  // A longer line is skipped without being held in memory (16 agents take about 2 KB).
+  static constexpr std::size_t kMaxLineBytes = 1 << 20;
+
   // `name` is how messages call the source ("<stdin>" or the path).
   JsonLinesSource(std::istream* in, std::string name) : in_(in), name_(std::move(name)) {}
   bool Next(SourceFrame* frame) override;
+  absl::Status status() const override { return status_; }
 
  private:
+  enum class LineRead { kLine, kTooLong, kEnd, kError };
+  // The next line (without its newline) into line_.
+  LineRead ReadLine();
+
   std::istream* in_;
+  absl::Status status_;
   std::string name_;
   std::string line_;
   int line_number_ = 0;

@@ -14,12 +14,17 @@
 // thread sends them in order (bridge.h).
 //
 // Exit status: 0 at the end of the input (or after --max-steps frames), 1 on a fatal error
-// (authentication refused, unwritable output), 2 on bad flags or an unreadable input file.
+// (authentication refused, unwritable output, a read error in the middle of the input), 2 on bad
+// flags or an unreadable input file (missing, a directory). Bad input lines are never fatal.
 #include <signal.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdint>
+#include <exception>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -89,6 +94,10 @@ struct Args {
   std::string tls_server_name;
 };
 
+// --realtime paces a frame at most this far after the first (t is any finite double: a jump of
+// 1e300 s must not overflow steady_clock's int64 nanoseconds).
+constexpr double kMaxRealtimeGapS = 1e9;
+
 // A flag error: the message on stderr, exit status 2.
 int BadFlag(const std::string& message) {
   std::cerr << "atom-bridge: " << message << " (see --help)\n";
@@ -130,17 +139,25 @@ struct Reader {
   FrameQueue queue;
   bool realtime = false;
 
+  absl::Status status;  // set before queue.Close(): the source's read error, if any
+
   void Run() {
-    const auto start = std::chrono::steady_clock::now();
-    std::optional<double> first_time;
-    SourceFrame frame;
-    while (source->Next(&frame)) {
-      if (realtime) {
-        if (!first_time.has_value()) first_time = frame.time;
-        std::this_thread::sleep_until(start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                                  std::chrono::duration<double>(frame.time - *first_time)));
+    try {
+      const auto start = std::chrono::steady_clock::now();
+      std::optional<double> first_time;
+      SourceFrame frame;
+      while (source->Next(&frame)) {
+        if (realtime) {
+          if (!first_time.has_value()) first_time = frame.time;
+          const double offset = std::min(frame.time - *first_time, kMaxRealtimeGapS);
+          std::this_thread::sleep_until(start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                    std::chrono::duration<double>(offset)));
+        }
+        queue.Push(std::move(frame));
       }
-      queue.Push(std::move(frame));
+      status = source->status();
+    } catch (const std::exception& e) {  // a last resort (e.g. bad_alloc): end the input, say why
+      status = absl::InternalError(absl::StrCat("reading the input: ", e.what()));
     }
     queue.Close();
   }
@@ -260,11 +277,23 @@ int Main(int argc, char** argv) {
   session.client.tls_server_name = args.tls_server_name;
 
   // ---- The source.
+  if (args.input != "-") {
+    std::error_code ec;
+    const std::filesystem::file_status st = std::filesystem::status(args.input, ec);
+    if (std::filesystem::is_directory(st)) {
+      return BadFlag(absl::StrCat("--input '", args.input, "': is a directory; give a file, or - for stdin"));
+    }
+  }
   auto reader = std::make_shared<Reader>();
   reader->realtime = args.realtime;
   if (recorded) {
     const double sgan_dt = args.dt.value_or(0.4);
-    absl::StatusOr<Recording> recording = LoadRecording(args.input, *format, sgan_dt / 10.0);
+    absl::StatusOr<Recording> recording = absl::UnknownError("not read");
+    try {  // the loaders read through istreambuf_iterator, whose read errors are exceptions
+      recording = LoadRecording(args.input, *format, sgan_dt / 10.0);
+    } catch (const std::exception& e) {
+      return BadFlag(absl::StrCat("--input '", args.input, "': cannot be read (", e.what(), ")"));
+    }
     if (!recording.ok()) return BadFlag(absl::StrCat("--input: ", recording.status().message()));
     if (*format == SourceFormat::kCsv && !args.dt.has_value()) {
       if (!recording->median_step.has_value()) {
@@ -298,7 +327,8 @@ int Main(int argc, char** argv) {
   std::thread reader_thread([reader] { reader->Run(); });
   const absl::Status status = RunBridge(options, &reader->queue, &writer);
   // Done with the input before its end (--max-steps or a fatal error): do not wait for stdin.
-  if (reader->queue.closed()) {
+  const bool input_ended = reader->queue.closed();
+  if (input_ended) {
     reader_thread.join();
   } else {
     reader_thread.detach();
@@ -307,10 +337,26 @@ int Main(int argc, char** argv) {
     LogLine(absl::StrCat("fatal: ", status.ToString()));
     return 1;
   }
+  if (input_ended && !reader->status.ok()) {  // the frames before the error were all answered
+    LogLine(absl::StrCat("fatal: --input: ", reader->status.message()));
+    return 1;
+  }
+  if (!args.out.empty()) out_file.close();
+  if (!(args.out.empty() ? std::cout.flush().good() && std::fflush(stdout) == 0 : !out_file.fail())) {
+    LogLine(absl::StrCat("fatal: cannot write the output to ", args.out.empty() ? "stdout" : args.out));
+    return 1;
+  }
   return 0;
 }
 
 }  // namespace
 }  // namespace atom::bridge
 
-int main(int argc, char** argv) { return atom::bridge::Main(argc, argv); }
+int main(int argc, char** argv) {
+  try {
+    return atom::bridge::Main(argc, argv);
+  } catch (const std::exception& e) {  // a last resort: every known source of exceptions is handled
+    atom::bridge::LogLine(absl::StrCat("fatal: unexpected error: ", e.what()));
+    return 1;
+  }
+}

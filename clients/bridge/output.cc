@@ -7,6 +7,14 @@ namespace atom::bridge {
 
 using json = nlohmann::ordered_json;
 
+namespace {
+
+// Server messages (errors, solver messages) are arbitrary bytes: invalid UTF-8 becomes U+FFFD
+// instead of a json::type_error (316) thrown out of the writer.
+std::string Dump(const json& j) { return j.dump(-1, ' ', false, json::error_handler_t::replace); }
+
+}  // namespace
+
 void OutputWriter::Write(const std::string& line) {
   *out_ << line << '\n';
   out_->flush();
@@ -59,17 +67,17 @@ void OutputWriter::Prediction(std::int64_t step, int session, const std::vector<
                    {"message", prediction.solver.message}};
   }
   j["wall_time_s"] = prediction.wall_time_s;
-  line_ = j.dump();
+  line_ = Dump(j);
   Write(line_);
 }
 
 void OutputWriter::Skipped(std::int64_t step, double time, std::string_view reason) {
-  line_ = json{{"step", step}, {"t", time}, {"skipped", std::string(reason)}}.dump();
+  line_ = Dump(json{{"step", step}, {"t", time}, {"skipped", std::string(reason)}});
   Write(line_);
 }
 
 void OutputWriter::Error(std::int64_t step, double time, std::string_view message) {
-  line_ = json{{"step", step}, {"t", time}, {"error", std::string(message)}}.dump();
+  line_ = Dump(json{{"step", step}, {"t", time}, {"error", std::string(message)}});
   Write(line_);
 }
 

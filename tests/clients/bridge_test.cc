@@ -1,8 +1,10 @@
 // The real atom-bridge binary as a subprocess against an in-process atomd on a loopback port:
 // a slice of ETH replayed (ids, horizon, finite numbers, times, CV's first point = p + v·dt;
 // AToM's θ̂ and solver status), a CSV file with bad lines, JSON lines on stdin, a server restart
-// in the middle of a live stream (every observation still gets exactly one line, in order), and
-// bad flags (exit 2 with a message).
+// in the middle of a live stream (every observation still gets exactly one line, in order), bad
+// JSON lines that used to abort the process (numbers beyond double's range, deep nesting, huge
+// lines, invalid UTF-8: each reported and skipped), and bad flags (exit 2 naming the flag,
+// including an --input that is a directory).
 #include <unistd.h>
 
 #include <chrono>
@@ -301,6 +303,66 @@ TEST_F(BridgeTest, JsonLinesOnStdinWithARobotAndBadLines) {
   EXPECT_EQ(last["session"], 1);
 }
 
+// Issue 12 item 16: `{"x":1e400}` used to abort the bridge (an uncaught nlohmann::out_of_range).
+// Every bad line is reported with its line number and skipped; the lines after it are answered.
+TEST_F(BridgeTest, LinesThatUsedToAbortAreReportedAndSkippedAndLaterLinesAnswered) {
+  auto server = testing::TestServer::Start();
+  ASSERT_NE(server, nullptr);
+  const std::string deep = std::string(100000, '[') + std::string(100000, ']');
+  const std::string bad_utf8 = std::string(R"({"t":6,"agents":[{"id":1,"x":0,"y":0,"name":")") + "\xff\xfe" + R"("}]})";
+  const std::string with_nul = std::string(R"({"t":6.5,"agents":[{"id":1,"x":0,"y":0}]})") + std::string(1, '\0');
+  const BridgeRun run = RunBridge(
+      {"--server", server->server->address(), "--predictor", "cv", "--dt", "0.5", "--horizon", "2"},
+      {
+          R"({"t":0,"agents":[{"id":1,"x":0,"y":0}]})",                         // 1: answered
+          R"({"t":1,"agents":[{"id":1,"x":1e400,"y":0}]})",                      // 2: x beyond double
+          R"({"t":2,"agents":[{"id":1e400,"x":0,"y":0}]})",                      // 3: id beyond double
+          R"({"t":-1e999,"agents":[]})",                                         // 4: t beyond double
+          absl::StrCat(R"({"t":3,"agents":[{"id":1,"x":1)", std::string(400, '0'), R"(,"y":0}]})"),  // 5
+          absl::StrCat(R"({"t":4,"agents":[{"id":1,"x":0.4,"y":0}],"extra":)", deep, "}"),  // 6: fine
+          absl::StrCat(R"({"t":5,"agents":[],"pad":")", std::string(1100000, 'x'), R"("})"),  // 7: > 1 MiB
+          bad_utf8,                                                              // 8: invalid UTF-8
+          with_nul,                                                              // 9: a NUL byte
+          R"({"t":7,"agents":[{"id":1,"x":0.7,"y":0}]})",                        // 10: answered
+      });
+  ASSERT_EQ(run.exit_code, 0) << Stderr().substr(0, 4000);
+  const std::string err = Stderr();
+  for (const char* where : {"<stdin>:2:", "<stdin>:3:", "<stdin>:4:", "<stdin>:5:", "<stdin>:7:", "<stdin>:8:",
+                            "<stdin>:9:"}) {
+    EXPECT_TRUE(absl::StrContains(err, where)) << where << "\n" << err.substr(0, 4000);
+  }
+  EXPECT_TRUE(absl::StrContains(err, "<stdin>:2: a number is out of range")) << err.substr(0, 4000);
+  EXPECT_TRUE(absl::StrContains(err, "<stdin>:7: longer than")) << err.substr(0, 4000);
+  EXPECT_TRUE(absl::StrContains(err, "<stdin>:9: contains a NUL byte")) << err.substr(0, 4000);
+  EXPECT_FALSE(absl::StrContains(err, "<stdin>:6:")) << "deep nesting under an ignored key is fine";
+  EXPECT_FALSE(absl::StrContains(err, "<stdin>:10:"));
+  EXPECT_LT(err.size(), 20000u) << "messages quote bad values briefly, not whole lines";
+  ASSERT_EQ(run.lines.size(), 3u) << err.substr(0, 4000);
+  EXPECT_NEAR(run.lines[0]["t"].get<double>(), 0.0, 1e-12);
+  EXPECT_TRUE(run.lines[0].contains("agents")) << run.lines[0];
+  EXPECT_NEAR(run.lines[1]["t"].get<double>(), 4.0, 1e-12);
+  ASSERT_TRUE(run.lines[1].contains("agents")) << run.lines[1];
+  EXPECT_NEAR(run.lines[1]["agents"][0]["x"].get<double>(), 0.4, 1e-12);
+  EXPECT_NEAR(run.lines[2]["t"].get<double>(), 7.0, 1e-12);
+  ASSERT_TRUE(run.lines[2].contains("agents")) << run.lines[2];
+  EXPECT_NEAR(run.lines[2]["agents"][0]["x"].get<double>(), 0.7, 1e-12);
+  EXPECT_EQ(run.lines[2]["step"], 2);
+}
+
+// The same bad number in a JSON-lines file (not stdin): reported with the file's name.
+TEST_F(BridgeTest, AJsonLinesFileWithAnOutOfRangeNumberIsReportedByFileAndLine) {
+  auto server = testing::TestServer::Start();
+  ASSERT_NE(server, nullptr);
+  std::ofstream(dir_ / "live.jsonl") << R"({"t":1,"agents":[{"id":1,"x":1e400,"y":0}]})" "\n"
+                                        R"({"t":2,"agents":[{"id":1,"x":2,"y":0}]})" "\n";
+  const BridgeRun run = RunBridge({"--input", (dir_ / "live.jsonl").string(), "--server", server->server->address(),
+                                   "--predictor", "cv", "--dt", "1"});
+  ASSERT_EQ(run.exit_code, 0) << Stderr();
+  EXPECT_TRUE(absl::StrContains(Stderr(), "live.jsonl:1: a number is out of range")) << Stderr();
+  ASSERT_EQ(run.lines.size(), 1u) << Stderr();
+  EXPECT_NEAR(run.lines[0]["agents"][0]["x"].get<double>(), 2.0, 1e-12);
+}
+
 TEST_F(BridgeTest, AServerRestartLosesNoObservation) {
   constexpr int kPerPhase = 10;
   auto server = testing::TestServer::Start();
@@ -365,6 +427,11 @@ TEST_F(BridgeTest, AServerRestartLosesNoObservation) {
 TEST_F(BridgeTest, BadFlagsExitWithTwoAndSayWhatIsWrong) {
   std::ofstream(dir_ / "slice.txt") << "0\t1\t0.0\t0.0\n10\t1\t0.5\t0.0\n";
   const std::string slice = (dir_ / "slice.txt").string();
+  // Directories given as --input (issue 12 item 16: the sgan/csv loaders aborted on EISDIR, the
+  // JSON-lines reader took the read error for an empty input).
+  fs::create_directories(dir_ / "frames.jsonl");
+  fs::create_directories(dir_ / "frames.csv");
+  const std::string jsonl_dir = (dir_ / "frames.jsonl").string(), csv_dir = (dir_ / "frames.csv").string();
   const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
       {{"--input", slice, "--predictor", "nope"}, "--predictor"},
       {{"--input", slice, "--humans", "1,x"}, "--humans"},
@@ -379,6 +446,10 @@ TEST_F(BridgeTest, BadFlagsExitWithTwoAndSayWhatIsWrong) {
       {{}, "--dt"},  // JSON lines on stdin need --dt
       {{"--input", slice, "--auth-token-file", "/nonexistent/token"}, "--auth-token-file"},
       {{"--no-such-flag"}, "no-such-flag"},
+      {{"--input", dir_.path().string()}, "directory"},
+      {{"--input", jsonl_dir, "--dt", "0.4"}, "directory"},
+      {{"--input", csv_dir}, "directory"},
+      {{"--input", jsonl_dir, "--format", "sgan"}, "--input"},
   };
   for (const auto& [args, expected] : cases) {
     const BridgeRun run = RunBridge(args);
