@@ -16,6 +16,8 @@
 // Exit status: 0 at the end of the input (or after --max-steps frames), 1 on a fatal error
 // (authentication refused, unwritable output, a read error in the middle of the input), 2 on bad
 // flags or an unreadable input file (missing, a directory). Bad input lines are never fatal.
+// Numeric flags are range-checked, each error naming its flag: --timeout in (0, 86400] s, --dt
+// in (0, 3600] s, --radius in (0, 100] m (finite: no nan/inf), ids and --max-steps within int64.
 #include <signal.h>
 
 #include <algorithm>
@@ -94,14 +96,43 @@ struct Args {
   std::string tls_server_name;
 };
 
-// --realtime paces a frame at most this far after the first (t is any finite double: a jump of
-// 1e300 s must not overflow steady_clock's int64 nanoseconds).
-constexpr double kMaxRealtimeGapS = 1e9;
+// Upper bounds of the numeric flags: far beyond any real use, and small enough that the
+// deadline and pacing arithmetic (absl::Duration, steady_clock's int64 nanoseconds) stays exact.
+constexpr double kMaxTimeoutS = 86400.0;   // --timeout: one day per call
+constexpr double kMaxDtS = 3600.0;         // --dt: one frame an hour
+constexpr double kMaxRadiusM = 100.0;      // --radius
+constexpr double kMaxRealtimeGapS = 1e9;   // --realtime: a later t is paced as if it were this
 
 // A flag error: the message on stderr, exit status 2.
 int BadFlag(const std::string& message) {
   std::cerr << "atom-bridge: " << message << " (see --help)\n";
   return 2;
+}
+
+// A CLI11 check of a real-valued flag: a finite number in (low, high] — "nan", "inf" and
+// numbers beyond double's range are refused (CLI::PositiveNumber lets NaN through). CLI11
+// prefixes the message with the flag's name.
+CLI::Validator FiniteIn(double low, double high) {
+  return CLI::Validator(
+      [low, high](std::string& text) -> std::string {
+        double v = 0.0;
+        if (!absl::SimpleAtod(text, &v) || !std::isfinite(v)) return absl::StrCat("'", text, "' is not a finite number");
+        if (!(v > low && v <= high)) return absl::StrCat(text, " is not in (", low, ", ", high, "]");
+        return std::string();
+      },
+      absl::StrCat("NUMBER in (", low, ", ", high, "]"));
+}
+
+// A CLI11 check of an integer id or count: one that fits an int64 (CLI11 2.1 saturates
+// 99999999999999999999 to 2^63 - 1 silently). Applied to each element of a list.
+CLI::Validator Int64() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        std::int64_t v = 0;
+        if (!absl::SimpleAtoi(text, &v)) return absl::StrCat("'", text, "' is not an integer in [-2^63, 2^63 - 1]");
+        return std::string();
+      },
+      "INT64");
 }
 
 // "ID:X,Y" → (id, goal); false with `error` naming what is wrong.
@@ -149,6 +180,7 @@ struct Reader {
       while (source->Next(&frame)) {
         if (realtime) {
           if (!first_time.has_value()) first_time = frame.time;
+          // t is any finite double: a jump of 1e300 s must not overflow the int64 nanoseconds.
           const double offset = std::min(frame.time - *first_time, kMaxRealtimeGapS);
           std::this_thread::sleep_until(start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                                     std::chrono::duration<double>(offset)));
@@ -177,22 +209,24 @@ int Main(int argc, char** argv) {
   app.add_option("--predictor", args.predictor,
                  absl::StrCat("predictor kind: ", absl::StrJoin(PredictorKinds(), ", ")))
       ->capture_default_str();
-  app.add_option("--robot", args.robot, "id of the agent that is the robot (optional)");
+  app.add_option("--robot", args.robot, "id of the agent that is the robot (optional)")->check(Int64());
   app.add_option("--humans", args.humans, "fixed set of human ids, comma-separated (default: every agent of a frame)")
-      ->delimiter(',');
+      ->delimiter(',')
+      ->check(Int64());
   app.add_option("--goal", args.goals, "goal of an agent, ID:X,Y (repeatable)");
   app.add_flag("--oracle-goals", args.oracle_goals,
                "files only: every agent's goal is its last position in the file (--goal overrides)");
   app.add_option("--horizon", args.horizon, "predicted steps")->capture_default_str()->check(CLI::Range(1, kMaxHorizon));
   app.add_option("--dt", args.dt,
                  "seconds between frames = per predicted step (default: 0.4 for sgan, whose frame ids are 10 per "
-                 "step; the median frame step of a csv file; required for jsonl)");
-  app.add_option("--radius", args.radius, "agent radius (m)")->capture_default_str()->check(CLI::PositiveNumber);
+                 "step; the median frame step of a csv file; required for jsonl)")
+      ->check(FiniteIn(0.0, kMaxDtS));
+  app.add_option("--radius", args.radius, "agent radius (m)")->capture_default_str()->check(FiniteIn(0.0, kMaxRadiusM));
   app.add_flag("--realtime", args.realtime, "release the frames at the data's rate (by their t)");
   app.add_option("--max-steps", args.max_steps, "stop after N frames (0: all)")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
+      ->capture_default_str()->check(Int64() & CLI::NonNegativeNumber);
   app.add_option("--timeout", args.timeout_s, "deadline of each call to the server (s); a slower answer counts as a server failure (reconnect, retry)")
-      ->capture_default_str()->check(CLI::PositiveNumber);
+      ->capture_default_str()->check(FiniteIn(0.0, kMaxTimeoutS));
   app.add_option("--auth-token-file", args.auth_token_file, "file holding the bearer token atomd requires");
   app.add_flag("--tls", args.tls, "TLS with the system's root certificates");
   app.add_option("--tls-ca", args.tls_ca, "PEM CA file to verify the server with (implies --tls)");
@@ -248,9 +282,6 @@ int Main(int argc, char** argv) {
   if (args.oracle_goals && !recorded) {
     return BadFlag("--oracle-goals needs a recorded sgan or csv file (a live JSON-lines source has no last position)");
   }
-  if (args.dt.has_value() && !(std::isfinite(*args.dt) && *args.dt > 0.0)) {
-    return BadFlag(absl::StrCat("--dt ", *args.dt, ": must be a positive number of seconds"));
-  }
   if (!args.dt.has_value() && *format == SourceFormat::kJsonLines) {
     return BadFlag("--dt is required with a JSON-lines source (its frame rate is not known in advance)");
   }
@@ -298,6 +329,10 @@ int Main(int argc, char** argv) {
     if (*format == SourceFormat::kCsv && !args.dt.has_value()) {
       if (!recording->median_step.has_value()) {
         return BadFlag(absl::StrCat("--dt: cannot be inferred from ", args.input, " (fewer than two frames); give it"));
+      }
+      if (!(*recording->median_step > 0.0 && *recording->median_step <= kMaxDtS)) {
+        return BadFlag(absl::StrCat("--dt: the median time step of ", args.input, " is ", *recording->median_step,
+                                    " s, not in (0, ", kMaxDtS, "]; give --dt"));
       }
       args.dt = *recording->median_step;
     } else {

@@ -4,7 +4,7 @@
 // in the middle of a live stream (every observation still gets exactly one line, in order), bad
 // JSON lines that used to abort the process (numbers beyond double's range, deep nesting, huge
 // lines, invalid UTF-8: each reported and skipped), and bad flags (exit 2 naming the flag,
-// including an --input that is a directory).
+// including out-of-range numbers and an --input that is a directory).
 #include <unistd.h>
 
 #include <chrono>
@@ -450,6 +450,28 @@ TEST_F(BridgeTest, BadFlagsExitWithTwoAndSayWhatIsWrong) {
       {{"--input", jsonl_dir, "--dt", "0.4"}, "directory"},
       {{"--input", csv_dir}, "directory"},
       {{"--input", jsonl_dir, "--format", "sgan"}, "--input"},
+      // Every numeric flag's range (issue 12 item 19), each error naming the flag.
+      {{"--input", slice, "--timeout", "1e300"}, "--timeout"},
+      {{"--input", slice, "--timeout", "nan"}, "--timeout"},
+      {{"--input", slice, "--timeout", "inf"}, "--timeout"},
+      {{"--input", slice, "--timeout", "0"}, "--timeout"},
+      {{"--input", slice, "--timeout", "86401"}, "--timeout"},
+      {{"--input", slice, "--radius", "nan"}, "--radius"},
+      {{"--input", slice, "--radius", "0"}, "--radius"},
+      {{"--input", slice, "--radius", "1e400"}, "--radius"},
+      {{"--input", slice, "--dt", "nan"}, "--dt"},
+      {{"--input", slice, "--dt", "1e9"}, "--dt"},
+      {{"--dt", "inf"}, "--dt"},
+      {{"--input", slice, "--max-steps", "-1"}, "--max-steps"},
+      {{"--input", slice, "--max-steps", "1e3"}, "--max-steps"},
+      {{"--input", slice, "--horizon", "100000000000"}, "--horizon"},
+      {{"--input", slice, "--robot", "1e400"}, "--robot"},
+      {{"--input", slice, "--humans", "99999999999999999999"}, "--humans"},
+      {{"--input", slice, "--humans", "1,99999999999999999999"}, "--humans"},
+      {{"--input", slice, "--robot", "99999999999999999999"}, "--robot"},
+      {{"--input", slice, "--max-steps", "99999999999999999999"}, "--max-steps"},
+      {{"--input", slice, "--goal", "1:nan,0"}, "--goal"},
+      {{"--input", slice, "--goal", "1:1e400,0"}, "--goal"},
   };
   for (const auto& [args, expected] : cases) {
     const BridgeRun run = RunBridge(args);
