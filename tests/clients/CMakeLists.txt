@@ -27,3 +27,7 @@ add_dependencies(bridge_test atom-bridge)
 atom_add_test(bench_server_test bench_server_test.cc LIBS atom_server atom_client atom_bench_remote)
 target_compile_definitions(bench_server_test PRIVATE ATOM_BENCH_PATH="$<TARGET_FILE:atom-bench>")
 add_dependencies(bench_server_test atom-bench)
+# atom-health's command line: --timeout's range, stdout errors (issue 12 item 19).
+atom_add_test(health_cli_test health_cli_test.cc LIBS atom_server atom_client)
+target_compile_definitions(health_cli_test PRIVATE ATOM_HEALTH_PATH="$<TARGET_FILE:atom-health>")
+add_dependencies(health_cli_test atom-health)
