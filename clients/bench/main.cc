@@ -12,18 +12,21 @@
 // Closed loop: progress with ETA on stderr; the per-round table, the paper-style comparison
 // and the claims on stdout; DIR/metrics.csv (one row per scenario × predictor × seed × round),
 // DIR/summary.json (means and 95% CIs over seeds), DIR/episodes.jsonl (every step, every
-// prediction, θ̂), DIR/rounds.jsonl, and PNG plots (clients/bench/plots.py, matplotlib) —
-// all written atomically. --server runs the same loop through atomd's services (the metrics are
+// prediction, θ̂), DIR/rounds.jsonl, and PNG plots (clients/bench/plots.py, matplotlib, run as
+// `/usr/bin/python3 SCRIPT DIR` without a shell) — all written atomically. --server runs the same loop through atomd's services (the metrics are
 // byte-identical); --render draws the frames of chosen rounds (clients/bench/render_frames.h).
 // --planner mlp runs a trained policy (clients/python/examples/train_ppo.py exports it;
 // clients/bench/mlp_policy.h) with the predictor its weights name ("none" if it was trained
 // without predictions).
 // Exit status: 0 on success, 1 on a run error, 2 on bad arguments.
+#include <spawn.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <cstdint>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <iostream>
 #include <map>
@@ -48,8 +51,12 @@
 #include "clients/cpp/connection.h"
 #include "env/scenario_loader.h"
 
+extern char** environ;
+
 namespace atom::bench {
 namespace {
+
+constexpr char kPython[] = "/usr/bin/python3";
 
 struct Args {
   std::string scenario = "all";
@@ -154,6 +161,29 @@ int RenderFrames(const Args& args, const std::vector<RunResult>& runs,
                              : absl::StrCat(gifs, " GIFs with ", tool))
             << "\n";
   return 0;
+}
+
+// Runs `python3 SCRIPT DIR` as a child without a shell (the paths are argv elements, never parsed
+// as shell text) and waits for it. OK if it exited with status 0; otherwise how it ended.
+absl::Status RunPlotScript(const std::filesystem::path& script, const std::filesystem::path& dir) {
+  const std::vector<std::string> args = {kPython, script.string(), dir.string()};
+  std::vector<char*> argv;
+  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  pid_t pid = -1;
+  if (const int rc = posix_spawn(&pid, kPython, nullptr, nullptr, argv.data(), environ); rc != 0) {
+    return absl::InternalError(absl::StrCat("cannot start ", kPython, ": ", std::strerror(rc)));
+  }
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) return absl::InternalError(absl::StrCat("waiting for ", kPython, ": ", std::strerror(errno)));
+  }
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return absl::OkStatus();
+  const std::string how = WIFEXITED(status) ? absl::StrCat("exited with status ", WEXITSTATUS(status))
+                          : WIFSIGNALED(status) ? absl::StrCat("was killed by signal ", WTERMSIG(status), " (",
+                                                               strsignal(WTERMSIG(status)), ")")
+                                                : std::string("ended abnormally");
+  return absl::InternalError(absl::StrCat(kPython, " ", script.string(), " ", how));
 }
 
 int RunClosedLoop(const Args& args) {
@@ -262,10 +292,12 @@ int RunClosedLoop(const Args& args) {
   }
   std::cout << "\nwrote " << (out / "metrics.csv").string() << ", summary.json, episodes.jsonl, rounds.jsonl\n";
   if (args.plots) {
-    const std::string command = absl::StrCat("/usr/bin/python3 '", args.plot_script, "' '", out.string(), "'");
     std::cout << std::flush;  // the script's output must follow ours, not land inside it
-    if (std::system(command.c_str()) != 0) {
-      std::cerr << "atom-bench: plotting failed (" << command << "); the data files are complete\n";
+    std::error_code ec;
+    // Absolute: python never reads the script's path as one of its options.
+    const std::filesystem::path script = std::filesystem::absolute(args.plot_script, ec);
+    if (absl::Status s = RunPlotScript(script, std::filesystem::absolute(out, ec)); !s.ok()) {
+      std::cerr << "atom-bench: plotting failed: " << s.message() << "; the data files are complete\n";
       return 1;
     }
   }

@@ -27,6 +27,11 @@ add_dependencies(bridge_test atom-bridge)
 atom_add_test(bench_server_test bench_server_test.cc LIBS atom_server atom_client atom_bench_remote)
 target_compile_definitions(bench_server_test PRIVATE ATOM_BENCH_PATH="$<TARGET_FILE:atom-bench>")
 add_dependencies(bench_server_test atom-bench)
+# atom-bench's command line as a subprocess: the plot script without a shell, the output folder's
+# set rule (manifest, staging, leftovers), stdout errors, flag ranges (issue 12 items 17–19).
+atom_add_test(bench_cli_test bench_cli_test.cc LIBS absl::strings)
+target_compile_definitions(bench_cli_test PRIVATE ATOM_BENCH_PATH="$<TARGET_FILE:atom-bench>")
+add_dependencies(bench_cli_test atom-bench)
 # atom-health's command line: --timeout's range, stdout errors (issue 12 item 19).
 atom_add_test(health_cli_test health_cli_test.cc LIBS atom_server atom_client)
 target_compile_definitions(health_cli_test PRIVATE ATOM_HEALTH_PATH="$<TARGET_FILE:atom-health>")
