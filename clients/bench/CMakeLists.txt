@@ -3,6 +3,7 @@ add_library(atom_bench_lib
   closed_loop.cc
   experiment.cc
   output.cc
+  output_dir.cc
   policies.cc
   mlp_policy.cc
   summary.cc

@@ -1,12 +1,15 @@
 #include "clients/bench/dataset_mode.h"
 
+#include <filesystem>
 #include <iostream>
+#include <memory>
 #include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_split.h"
 #include "atom/predictors.h"
+#include "clients/bench/output_dir.h"
 #include "clients/dataset/dataset_eval.h"
 #include "clients/dataset/pedestrian_data.h"
 
@@ -26,7 +29,8 @@ PredictorConfig RealDataConfig(const DatasetPrior& prior) {
 }  // namespace
 
 int RunDatasetMode(const std::string& data_dir, const std::string& predictors_arg, const std::string& goals_arg,
-                   int max_windows, int jobs, const DatasetPrior& prior, const std::string& out_dir) {
+                   int max_windows, int jobs, const DatasetPrior& prior, const std::string& out_dir,
+                   const std::vector<std::string>& command) {
   std::vector<std::string> predictors;
   for (absl::string_view p : absl::StrSplit(predictors_arg, ',', absl::SkipEmpty())) predictors.emplace_back(p);
   std::vector<dataset::GoalSource> goals;
@@ -50,6 +54,15 @@ int RunDatasetMode(const std::string& data_dir, const std::string& predictors_ar
     }
   }
 
+  // The output folder is checked (and locked) before the evaluation, not after it.
+  absl::StatusOr<std::unique_ptr<OutputDir>> out = OutputDir::Open(out_dir, "dataset", command);
+  if (!out.ok()) {
+    std::cerr << "atom-bench: " << out.status().message() << "\n";
+    return 2;
+  }
+  for (const std::string& name : (*out)->removed_leftovers()) {
+    std::cerr << "atom-bench: removed " << name << " (left by an interrupted run) from " << out_dir << "\n";
+  }
   absl::StatusOr<std::vector<dataset::SceneWindows>> scenes = dataset::LoadEthUcyBenchmark(data_dir);
   if (!scenes.ok()) {
     std::cerr << "atom-bench: " << scenes.status().message() << "\n";
@@ -104,12 +117,16 @@ int RunDatasetMode(const std::string& data_dir, const std::string& predictors_ar
     std::cout << absl::StrFormat("%-12s %-10s %-6s %8d %8d %8.3f %8.3f\n", r.predictor, r.goal, r.scene, r.windows,
                                  r.samples, r.ade, r.fde);
   }
-  const std::string path = absl::StrCat(out_dir, "/dataset_metrics.csv");
-  if (absl::Status s = dataset::WriteDatasetMetricsCsv(path, rows); !s.ok()) {
+  constexpr char kFile[] = "dataset_metrics.csv";
+  if (absl::Status s = (*out)->Write(kFile, dataset::DatasetMetricsCsv(rows)); !s.ok()) {
     std::cerr << "atom-bench: " << s.message() << "\n";
     return 1;
   }
-  std::cout << "wrote " << path << "\n";
+  if (absl::StatusOr<std::vector<std::string>> committed = (*out)->Commit(); !committed.ok()) {
+    std::cerr << "atom-bench: " << committed.status().message() << "\n";
+    return 1;
+  }
+  std::cout << "wrote " << (std::filesystem::path(out_dir) / kFile).string() << "\n";
   return 0;
 }
 

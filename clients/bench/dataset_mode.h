@@ -14,6 +14,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 namespace atom::bench {
 
@@ -23,7 +24,10 @@ struct DatasetPrior {
   double preferred_distance = 0.8;  // m
 };
 
+// dataset_metrics.csv is written into out_dir by the rule of output_dir.h (mode "dataset";
+// `command` goes into the manifest).
 int RunDatasetMode(const std::string& data_dir, const std::string& predictors, const std::string& goals,
-                   int max_windows, int jobs, const DatasetPrior& prior, const std::string& out_dir);
+                   int max_windows, int jobs, const DatasetPrior& prior, const std::string& out_dir,
+                   const std::vector<std::string>& command);
 
 }  // namespace atom::bench

@@ -13,23 +13,28 @@
 // and the claims on stdout; DIR/metrics.csv (one row per scenario × predictor × seed × round),
 // DIR/summary.json (means and 95% CIs over seeds), DIR/episodes.jsonl (every step, every
 // prediction, θ̂), DIR/rounds.jsonl, and PNG plots (clients/bench/plots.py, matplotlib, run as
-// `/usr/bin/python3 SCRIPT DIR` without a shell) — all written atomically. --server runs the same loop through atomd's services (the metrics are
+// `/usr/bin/python3 SCRIPT STAGING_DIR` without a shell) — replacing the previous run's files as
+// one set, listed in DIR/manifest.json (the rule: clients/bench/output_dir.h). --server runs the same loop through atomd's services (the metrics are
 // byte-identical); --render draws the frames of chosen rounds (clients/bench/render_frames.h).
 // --planner mlp runs a trained policy (clients/python/examples/train_ppo.py exports it;
 // clients/bench/mlp_policy.h) with the predictor its weights name ("none" if it was trained
 // without predictions).
-// Exit status: 0 on success, 1 on a run error, 2 on bad arguments.
+// Exit status: 0 on success, 1 on a run error (a failed plot or render, stdout not writable), 2
+// on bad arguments (--out must be a writable folder before the run starts).
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <exception>
 #include <filesystem>
 #include <iostream>
 #include <map>
+#include <set>
 #include <memory>
 #include <string>
 #include <vector>
@@ -45,6 +50,7 @@
 #include "clients/bench/experiment.h"
 #include "clients/bench/mlp_policy.h"
 #include "clients/bench/output.h"
+#include "clients/bench/output_dir.h"
 #include "clients/bench/remote_parts.h"
 #include "clients/bench/render_frames.h"
 #include "clients/bench/summary.h"
@@ -57,7 +63,6 @@ namespace atom::bench {
 namespace {
 
 constexpr char kPython[] = "/usr/bin/python3";
-
 struct Args {
   std::string scenario = "all";
   std::string predictors = "atom,game_static,cv,sf";
@@ -83,6 +88,7 @@ struct Args {
   std::string render;
   std::string render_rounds = "first,middle,last";
   int render_width = 640;
+  std::vector<std::string> command;  // argv, for the manifest
 };
 
 std::vector<std::string> SplitList(const std::string& s) {
@@ -253,6 +259,39 @@ int RunClosedLoop(const Args& args) {
       render_scenarios.emplace(spec->name, *std::move(spec));
     }
   }
+  std::filesystem::path plot_script;
+  if (args.plots) {
+    std::error_code ec;
+    plot_script = std::filesystem::absolute(args.plot_script, ec);  // never read by python as an option
+    if (ec || !std::filesystem::is_regular_file(plot_script, ec)) {
+      std::cerr << "atom-bench: --plot-script '" << args.plot_script << "': no such file (or give --no-plots)\n";
+      return 2;
+    }
+    if (::access(kPython, X_OK) != 0) {
+      std::cerr << "atom-bench: the plots need " << kPython << " (with matplotlib): " << std::strerror(errno)
+                << "; give --no-plots\n";
+      return 2;
+    }
+  }
+  if (!args.render.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(args.render, ec);
+    if (ec || !std::filesystem::is_directory(args.render, ec) || ::access(args.render.c_str(), W_OK) != 0) {
+      std::cerr << "atom-bench: --render '" << args.render << "': cannot create or write the folder"
+                << (ec ? absl::StrCat(": ", ec.message()) : std::string()) << "\n";
+      return 2;
+    }
+  }
+  // The output folder is checked (and locked) before the run, not found unwritable after it.
+  absl::StatusOr<std::unique_ptr<OutputDir>> out_dir = OutputDir::Open(args.out, "closed_loop", args.command);
+  if (!out_dir.ok()) {
+    std::cerr << "atom-bench: " << out_dir.status().message() << "\n";
+    return 2;
+  }
+  for (const std::string& name : (*out_dir)->removed_leftovers()) {
+    std::cerr << "atom-bench: removed " << name << " (left by an interrupted run) from " << args.out << "\n";
+  }
+
   Progress progress;
   absl::StatusOr<std::vector<RunResult>> runs = RunExperiment(
       config, [&](const RunLabels& l, const RoundResult& r, int done, int total) { progress.Update(l, r, done, total); });
@@ -277,38 +316,60 @@ int RunClosedLoop(const Args& args) {
             << ComparisonTable(summary) << "\nClaims of the paper:\n"
             << ClaimsReport(summary);
 
-  if (!args.render.empty()) {
-    if (int rc = RenderFrames(args, *runs, render_scenarios); rc != 0) return rc;
-  }
-
-  const std::filesystem::path out(args.out);
+  // The data files and the plots go into the staging folder, then into --out as one set.
+  OutputDir& out = **out_dir;
+  const std::set<std::string> data_files = {"metrics.csv", "summary.json", "episodes.jsonl", "rounds.jsonl"};
   for (const auto& [file, contents] :
        {std::pair<std::string, std::string>{"metrics.csv", csv}, {"summary.json", summary.dump(2) + "\n"},
         {"episodes.jsonl", episodes}, {"rounds.jsonl", rounds_jsonl}}) {
-    if (absl::Status s = WriteFileAtomically(out / file, contents); !s.ok()) {
+    if (absl::Status s = out.Write(file, contents); !s.ok()) {
       std::cerr << "atom-bench: " << s.message() << "\n";
       return 1;
     }
   }
-  std::cout << "\nwrote " << (out / "metrics.csv").string() << ", summary.json, episodes.jsonl, rounds.jsonl\n";
+  int rc = 0;
+  bool plotted = false;
   if (args.plots) {
     std::cout << std::flush;  // the script's output must follow ours, not land inside it
-    std::error_code ec;
-    // Absolute: python never reads the script's path as one of its options.
-    const std::filesystem::path script = std::filesystem::absolute(args.plot_script, ec);
-    if (absl::Status s = RunPlotScript(script, std::filesystem::absolute(out, ec)); !s.ok()) {
-      std::cerr << "atom-bench: plotting failed: " << s.message() << "; the data files are complete\n";
-      return 1;
+    if (absl::Status s = RunPlotScript(plot_script, std::filesystem::absolute(out.staging())); !s.ok()) {
+      std::cerr << "atom-bench: plotting failed: " << s.message() << "; the data files are complete, without plots\n";
+      rc = 1;
+    } else {
+      plotted = true;
     }
   }
-  return 0;
+  absl::StatusOr<std::vector<std::string>> committed = out.Commit(plotted ? nullptr : &data_files);
+  if (!committed.ok()) {
+    std::cerr << "atom-bench: " << committed.status().message() << "\n";
+    return 1;
+  }
+  std::cout << "\nwrote " << (out.dir() / "metrics.csv").string() << ", summary.json, episodes.jsonl, rounds.jsonl"
+            << (committed->size() > data_files.size() ? absl::StrCat(" and ", committed->size() - data_files.size(), " plots")
+                                                      : std::string())
+            << " (listed in " << (out.dir() / OutputDir::kManifest).string() << ")\n";
+  if (!args.render.empty()) {
+    if (int render_rc = RenderFrames(args, *runs, render_scenarios); render_rc != 0) rc = render_rc;
+  }
+  return rc;
+}
+
+// stdout is where the tables go: a failed write (a full disk, /dev/full, a closed pipe) must not
+// end in exit status 0.
+int CheckStdout(int rc) {
+  std::cout.flush();
+  if (!std::cout.good() || std::fflush(stdout) != 0 || std::ferror(stdout) != 0) {
+    std::cerr << "atom-bench: cannot write to stdout: " << std::strerror(errno) << "\n";
+    return rc == 0 ? 1 : rc;
+  }
+  return rc;
 }
 
 }  // namespace
 }  // namespace atom::bench
 
-int main(int argc, char** argv) {
+int Main(int argc, char** argv) {
   atom::bench::Args args;
+  args.command.assign(argv, argv + argc);
   CLI::App app{"atom-bench: the AToM paper's experiments (closed loop) and real-pedestrian evaluation (--dataset)"};
   app.add_option("--scenario", args.scenario, "exchange, corridor, doorway, all, or a .textproto path")
       ->capture_default_str();
@@ -354,14 +415,29 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   args.predictors_given = app.count("--predictors") > 0;
+  if (args.out.empty()) {
+    std::cerr << "atom-bench: --out: empty; give an output folder\n";
+    return 2;
+  }
   if (!args.dataset.empty()) {
     if (!args.server.empty() || !args.render.empty()) {
       std::cerr << "atom-bench: --server and --render apply to the closed loop, not to --dataset\n";
       return 2;
     }
     const bool predictors_given = app.count("--predictors") > 0;
-    return atom::bench::RunDatasetMode(args.dataset, predictors_given ? args.predictors : "cv,sf,atom", args.goals,
-                                       args.max_windows, args.jobs, args.prior, args.out);
+    return atom::bench::CheckStdout(atom::bench::RunDatasetMode(args.dataset,
+                                                                predictors_given ? args.predictors : "cv,sf,atom",
+                                                                args.goals, args.max_windows, args.jobs, args.prior,
+                                                                args.out, args.command));
   }
-  return atom::bench::RunClosedLoop(args);
+  return atom::bench::CheckStdout(atom::bench::RunClosedLoop(args));
+}
+
+int main(int argc, char** argv) {
+  try {
+    return Main(argc, argv);
+  } catch (const std::exception& e) {  // a last resort: the known error paths return a status
+    std::cerr << "atom-bench: unexpected error: " << e.what() << "\n";
+    return 1;
+  }
 }

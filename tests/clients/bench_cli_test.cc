@@ -1,5 +1,7 @@
-// The real atom-bench binary as a subprocess (issue 12 item 17): the plot script runs without a
-// shell (an --out full of quotes injects nothing) and its exit status is reported.
+// The real atom-bench binary as a subprocess (issue 12 items 17 and 18): the plot script runs without
+// a shell (an --out full of quotes injects nothing), the output folder is checked before the run
+// and replaced as one set (a SIGKILLed run leaves the previous set; leftovers are cleaned by the
+// next run; manifest.json lists the set), and stdout on /dev/full is an error.
 #include <fcntl.h>
 #include <sys/file.h>
 #include <sys/wait.h>
@@ -43,6 +45,24 @@ std::string ReadAll(const fs::path& path) {
 
 std::int64_t Lines(const std::string& text) { return std::count(text.begin(), text.end(), '\n'); }
 
+// Entries of `dir` whose names contain `part`.
+std::vector<std::string> Matching(const fs::path& dir, const std::string& part) {
+  std::vector<std::string> names;
+  for (const fs::directory_entry& e : fs::directory_iterator(dir)) {
+    const std::string name = e.path().filename().string();
+    if (absl::StrContains(name, part)) names.push_back(name);
+  }
+  return names;
+}
+
+// A pid that no process has any more.
+pid_t DeadPid() {
+  const pid_t pid = fork();
+  if (pid == 0) _exit(0);
+  waitpid(pid, nullptr, 0);
+  return pid;
+}
+
 class BenchCliTest : public ::testing::Test {
  protected:
   // Runs atom-bench with `args` to its exit (stdout into a file, or `stdout_path`).
@@ -65,6 +85,15 @@ class BenchCliTest : public ::testing::Test {
     a.insert(a.end(), b.begin(), b.end());
     return a;
   }
+  // The manifest's file list of `mode` (name → bytes).
+  static std::map<std::string, std::int64_t> Listed(const fs::path& out, const std::string& mode) {
+    std::map<std::string, std::int64_t> files;
+    const json manifest = json::parse(ReadAll(out / "manifest.json"), nullptr, false);
+    if (manifest.is_discarded()) return files;
+    for (const auto& [name, bytes] : manifest["sets"][mode]["files"].items()) files[name] = bytes.get<std::int64_t>();
+    return files;
+  }
+
   testing::ScratchDir dir_{"atom-bench-cli-test"};
 };
 
@@ -76,6 +105,7 @@ TEST_F(BenchCliTest, AnOutFolderFullOfQuotesReachesThePlotScriptAsOneArgumentAnd
   const std::string script = Script("plot.py", R"(
 with open(os.path.join(here, "argv.json"), "w") as f:
     json.dump(sys.argv, f)
+assert os.path.exists(os.path.join(sys.argv[1], "summary.json"))
 with open(os.path.join(sys.argv[1], "fake_plot.png"), "w") as f:
     f.write("not really a PNG")
 )");
@@ -84,16 +114,139 @@ with open(os.path.join(sys.argv[1], "fake_plot.png"), "w") as f:
   EXPECT_FALSE(fs::exists("INJECTED"));
   const json argv = json::parse(ReadAll(dir_ / "argv.json"));
   ASSERT_EQ(argv.size(), 2u) << argv;
-  EXPECT_EQ(argv[1].get<std::string>(), fs::absolute(out).string());
+  const std::string staging = argv[1].get<std::string>();
+  EXPECT_TRUE(absl::StartsWith(staging, (fs::absolute(out) / ".atom-bench-staging.").string())) << staging;
+  // The plot joined the set: in the folder and in the manifest, the staging folder gone.
   EXPECT_EQ(ReadAll(out / "fake_plot.png"), "not really a PNG");
+  const std::map<std::string, std::int64_t> listed = Listed(out, "closed_loop");
+  EXPECT_EQ(listed.size(), 5u);
+  EXPECT_EQ(listed.count("fake_plot.png"), 1u);
+  EXPECT_TRUE(Matching(out, ".atom-bench-staging.").empty());
 }
 
-TEST_F(BenchCliTest, AFailingPlotScriptIsReportedWithItsExitStatus) {
+TEST_F(BenchCliTest, AFailingPlotScriptIsReportedWithItsExitStatusAndTheDataStillCommitted) {
   const fs::path out = dir_ / "out";
-  const std::string script = Script("plot.py", "sys.exit(3)\n");
+  const std::string script = Script("plot.py", R"(
+with open(os.path.join(sys.argv[1], "half_drawn.png"), "w") as f:
+    f.write("partial")
+sys.exit(3)
+)");
   EXPECT_EQ(Run(With(kQuickRun, {"--out", out.string(), "--plot-script", script})), 1);
   EXPECT_TRUE(absl::StrContains(Stderr(), "exited with status 3")) << Stderr();
+  EXPECT_TRUE(absl::StrContains(Stderr(), "plotting failed")) << Stderr();
   EXPECT_EQ(Lines(ReadAll(out / "metrics.csv")), 2) << "header + 1 round";
+  EXPECT_FALSE(fs::exists(out / "half_drawn.png")) << "a failed plot is not part of the set";
+  const std::map<std::string, std::int64_t> listed = Listed(out, "closed_loop");
+  EXPECT_EQ(listed.size(), 4u);
+  EXPECT_EQ(listed.count("half_drawn.png"), 0u);
+}
+
+// Item 18: an unwritable --out was found only after the whole run. The default run (every
+// scenario, every predictor) takes minutes; the refusal must come at once.
+TEST_F(BenchCliTest, AnUnwritableOutFolderIsRefusedBeforeTheRun) {
+  std::ofstream(dir_ / "a_file") << "x";
+  for (const fs::path& out : {dir_ / "a_file" / "out", dir_ / "a_file", fs::path("/proc/atom-bench-out")}) {
+    SCOPED_TRACE(out.string());
+    const auto start = std::chrono::steady_clock::now();
+    EXPECT_EQ(Run({"--out", out.string(), "--no-plots"}, {}, seconds(60)), 2) << Stderr();
+    EXPECT_LT(std::chrono::steady_clock::now() - start, seconds(20));
+    EXPECT_TRUE(absl::StrContains(Stderr(), "--out")) << Stderr();
+    EXPECT_FALSE(absl::StrContains(Stderr(), "rounds")) << "no round ran:\n" << Stderr();
+  }
+}
+
+TEST_F(BenchCliTest, ASecondRunIntoALockedFolderIsRefused) {
+  const fs::path out = dir_ / "out";
+  fs::create_directories(out);
+  const int fd = open((out / ".atom-bench.lock").c_str(), O_RDWR | O_CREAT, 0644);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(flock(fd, LOCK_EX | LOCK_NB), 0);
+  EXPECT_EQ(Run(With(kQuickRun, {"--out", out.string(), "--no-plots"})), 2);
+  EXPECT_TRUE(absl::StrContains(Stderr(), "another atom-bench")) << Stderr();
+  EXPECT_FALSE(fs::exists(out / "metrics.csv"));
+  close(fd);
+  EXPECT_EQ(Run(With(kQuickRun, {"--out", out.string(), "--no-plots"})), 0) << Stderr();
+  EXPECT_TRUE(fs::exists(out / "metrics.csv"));
+}
+
+// Item 18: after a SIGKILL the folder mixed a new metrics.csv with an old summary.json, and
+// *.tmp.<pid> files stayed. Now a killed run leaves the previous set untouched, and the next run
+// removes what the killed one (and dead writers before it) left.
+TEST_F(BenchCliTest, AKilledRunLeavesThePreviousSetAndTheNextRunRemovesTheLeftovers) {
+  const fs::path out = dir_ / "out";
+  const std::string plot_a = Script("plot_a.py", R"(
+with open(os.path.join(sys.argv[1], "a.png"), "w") as f:
+    f.write("a")
+)");
+  ASSERT_EQ(Run(With(kQuickRun, {"--out", out.string(), "--plot-script", plot_a})), 0) << Stderr();
+  const std::string metrics1 = ReadAll(out / "metrics.csv"), summary1 = ReadAll(out / "summary.json");
+  const std::string manifest1 = ReadAll(out / "manifest.json");
+  ASSERT_EQ(Lines(metrics1), 2);
+
+  // Leftovers of others: a temporary file of a dead process (removed), one of a live process
+  // (this test: kept), and the user's own file (kept).
+  const std::string dead_tmp = absl::StrCat("metrics.csv.tmp.", DeadPid());
+  const std::string live_tmp = absl::StrCat("summary.json.tmp.", getpid());
+  std::ofstream(out / dead_tmp) << "stale";
+  std::ofstream(out / live_tmp) << "in use";
+  std::ofstream(out / "notes.txt") << "mine";
+
+  // Run 2 (2 rounds) is killed while its plot script runs, i.e. after all its data is written.
+  const std::string plot_slow = Script("plot_slow.py", R"(
+parent = os.getppid()
+open(os.path.join(here, "plot_started"), "w").close()
+while os.getppid() == parent:
+    time.sleep(0.05)
+)");
+  std::vector<std::string> args = {ATOM_BENCH_PATH, "--scenario", "exchange", "--predictors", "cv", "--rounds", "2",
+                                   "--out", out.string(), "--plot-script", plot_slow};
+  testing::Child child = Spawn(args, dir_ / "stderr2", {.stdout_path = dir_ / "stdout2"});
+  ASSERT_GT(child.pid, 0);
+  close(child.stdout_fd);
+  const auto deadline = std::chrono::steady_clock::now() + seconds(240);
+  while (!fs::exists(dir_ / "plot_started") && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_TRUE(fs::exists(dir_ / "plot_started")) << dir_.Read("stderr2");
+  kill(child.pid, SIGKILL);
+  EXPECT_EQ(WaitExit(child.pid, seconds(20)), 128 + SIGKILL);
+
+  EXPECT_EQ(ReadAll(out / "metrics.csv"), metrics1) << "the killed run's metrics must not be in the folder";
+  EXPECT_EQ(ReadAll(out / "summary.json"), summary1);
+  EXPECT_EQ(ReadAll(out / "manifest.json"), manifest1);
+  EXPECT_TRUE(fs::exists(out / "a.png"));
+  const fs::path killed_staging = out / absl::StrCat(".atom-bench-staging.", child.pid);
+  ASSERT_TRUE(fs::is_directory(killed_staging));
+  EXPECT_EQ(Lines(ReadAll(killed_staging / "metrics.csv")), 3) << "run 2's data stayed in its staging folder";
+  EXPECT_FALSE(fs::exists(out / dead_tmp)) << "run 2 removed the dead writer's temporary file";
+  EXPECT_TRUE(fs::exists(out / live_tmp));
+
+  // Run 3 completes: the killed run's staging folder goes, the set is run 3's alone.
+  ASSERT_EQ(Run({"--scenario", "exchange", "--predictors", "cv", "--rounds", "2", "--out", out.string(), "--no-plots"}),
+            0)
+      << Stderr();
+  EXPECT_TRUE(absl::StrContains(Stderr(), killed_staging.filename().string())) << Stderr();
+  EXPECT_TRUE(Matching(out, ".atom-bench-staging.").empty());
+  EXPECT_EQ(Lines(ReadAll(out / "metrics.csv")), 3);
+  EXPECT_FALSE(fs::exists(out / "a.png")) << "run 1's plot is not part of run 3's set";
+  const std::map<std::string, std::int64_t> listed = Listed(out, "closed_loop");
+  ASSERT_EQ(listed.size(), 4u);
+  for (const auto& [name, bytes] : listed) {
+    EXPECT_EQ(static_cast<std::int64_t>(fs::file_size(out / name)), bytes) << name;
+  }
+  EXPECT_EQ(ReadAll(out / "notes.txt"), "mine");
+  EXPECT_TRUE(fs::exists(out / live_tmp));
+  const json manifest = json::parse(ReadAll(out / "manifest.json"));
+  EXPECT_EQ(manifest["sets"]["closed_loop"]["command"].back(), "--no-plots");
+}
+
+// Item 18: stdout on /dev/full exited 0.
+TEST_F(BenchCliTest, StdoutOnAFullDeviceIsAnError) {
+  const fs::path out = dir_ / "out";
+  const int rc = Run(With(kQuickRun, {"--out", out.string(), "--no-plots"}), "/dev/full");
+  EXPECT_NE(rc, 0);
+  EXPECT_EQ(rc, 1) << Stderr();
+  EXPECT_TRUE(absl::StrContains(Stderr(), "stdout")) << Stderr();
 }
 
 }  // namespace
