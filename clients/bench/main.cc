@@ -20,18 +20,21 @@
 // clients/bench/mlp_policy.h) with the predictor its weights name ("none" if it was trained
 // without predictions).
 // Exit status: 0 on success, 1 on a run error (a failed plot or render, stdout not writable), 2
-// on bad arguments (--out must be a writable folder before the run starts).
+// on bad arguments (every numeric flag is range-checked; --out must be a writable folder before
+// the run starts).
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <exception>
 #include <filesystem>
+#include <limits>
 #include <iostream>
 #include <map>
 #include <set>
@@ -43,6 +46,7 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/ascii.h"
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_split.h"
@@ -63,6 +67,44 @@ namespace atom::bench {
 namespace {
 
 constexpr char kPython[] = "/usr/bin/python3";
+constexpr int kMaxSeeds = 10000;
+constexpr int kMaxRounds = 10000;         // the scenario's own count is checked by the run
+constexpr int kMaxWindows = 1000000;
+constexpr double kMaxPriorSpeed = 20.0;   // m/s
+constexpr double kMaxPriorDistance = 20.0;  // m
+
+// A CLI11 check of a real-valued flag: a finite number in [low, high] ((low, high] if
+// `low_open`). "nan", "inf" and numbers beyond double's range are refused — CLI::PositiveNumber
+// lets NaN through, which then failed later under another flag's name. CLI11 prefixes the
+// message with the flag's name.
+CLI::Validator FiniteIn(double low, double high, bool low_open) {
+  return CLI::Validator(
+      [=](std::string& text) -> std::string {
+        double v = 0.0;
+        if (!absl::SimpleAtod(text, &v) || !std::isfinite(v)) return absl::StrCat("'", text, "' is not a finite number");
+        if (!((low_open ? v > low : v >= low) && v <= high)) {
+          return absl::StrCat(text, " is not in ", low_open ? "(" : "[", low, ", ", high, "]");
+        }
+        return std::string();
+      },
+      absl::StrCat("NUMBER in ", low_open ? "(" : "[", low, ", ", high, "]"));
+}
+
+// A CLI11 check of an unsigned flag: decimal digits only (CLI11 reads "-1" into a uint64 as
+// 2^64 - 1).
+CLI::Validator Unsigned() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        std::uint64_t v = 0;
+        if (text.empty() || !absl::ascii_isdigit(static_cast<unsigned char>(text.front())) ||
+            !absl::SimpleAtoi(text, &v)) {
+          return absl::StrCat("'", text, "' is not an integer in [0, 2^64 - 1]");
+        }
+        return std::string();
+      },
+      "UINT64");
+}
+
 struct Args {
   std::string scenario = "all";
   std::string predictors = "atom,game_static,cv,sf";
@@ -368,6 +410,7 @@ int CheckStdout(int rc) {
 }  // namespace atom::bench
 
 int Main(int argc, char** argv) {
+  using atom::bench::FiniteIn;
   atom::bench::Args args;
   args.command.assign(argv, argv + argc);
   CLI::App app{"atom-bench: the AToM paper's experiments (closed loop) and real-pedestrian evaluation (--dataset)"};
@@ -380,10 +423,13 @@ int Main(int argc, char** argv) {
   app.add_option("--mlp-weights", args.mlp_weights, "--planner mlp: the policy's JSON weights (train_ppo.py)")
       ->check(CLI::ExistingFile);
   app.add_option("--seeds", args.seeds, "runs per scenario and predictor (seeds S, S+1, ...)")
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::Range(1, atom::bench::kMaxSeeds))
       ->capture_default_str();
-  app.add_option("--seed", args.seed, "first run seed (each round derives its own)")->capture_default_str();
-  app.add_option("--rounds", args.rounds, "rounds per run from round 1 (default: all)")->check(CLI::NonNegativeNumber);
+  app.add_option("--seed", args.seed, "first run seed (each round derives its own)")
+      ->check(atom::bench::Unsigned())
+      ->capture_default_str();
+  app.add_option("--rounds", args.rounds, "rounds per run from round 1 (default: all)")
+      ->check(CLI::Range(0, atom::bench::kMaxRounds));
   app.add_option("--jobs", args.jobs, "runs (or dataset windows) in parallel")->check(CLI::Range(1, 64))->capture_default_str();
   app.add_option("--out", args.out, "output directory")->capture_default_str();
   app.add_option("--dynamics", args.dynamics, "the game's dynamics (atom, game_static): single_integrator, "
@@ -395,11 +441,11 @@ int Main(int argc, char** argv) {
   app.add_option("--dataset", args.dataset, "evaluate predictors on an ETH/UCY folder instead of the closed loop");
   app.add_option("--goals", args.goals, "--dataset: goal sources for atom/sf: heading, track_end")->capture_default_str();
   app.add_option("--max-windows", args.max_windows, "--dataset: evenly spaced windows per scene (0: all)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0, atom::bench::kMaxWindows));
   app.add_option("--prior-vmax", args.prior.v_max, "--dataset: AToM prior speed limit of a pedestrian (m/s)")
-      ->check(CLI::PositiveNumber)->capture_default_str();
+      ->check(FiniteIn(0.0, atom::bench::kMaxPriorSpeed, /*low_open=*/true))->capture_default_str();
   app.add_option("--prior-distance", args.prior.preferred_distance, "--dataset: AToM prior preferred distance (m)")
-      ->check(CLI::NonNegativeNumber)->capture_default_str();
+      ->check(FiniteIn(0.0, atom::bench::kMaxPriorDistance, /*low_open=*/false))->capture_default_str();
   app.add_option("--server", args.server, "run the closed loop through atomd at host:port (env, predictor, planner)");
   app.add_option("--auth-token-file", args.auth_token_file, "--server: file holding the bearer token")
       ->check(CLI::ExistingFile);
@@ -415,6 +461,11 @@ int Main(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   args.predictors_given = app.count("--predictors") > 0;
+  if (args.seed > std::numeric_limits<std::uint64_t>::max() - static_cast<std::uint64_t>(args.seeds - 1)) {
+    std::cerr << "atom-bench: --seed " << args.seed << " with --seeds " << args.seeds
+              << ": the last seed would exceed 2^64 - 1\n";
+    return 2;
+  }
   if (args.out.empty()) {
     std::cerr << "atom-bench: --out: empty; give an output folder\n";
     return 2;

@@ -1,7 +1,8 @@
-// The real atom-bench binary as a subprocess (issue 12 items 17 and 18): the plot script runs without
+// The real atom-bench binary as a subprocess (issue 12 items 17–19): the plot script runs without
 // a shell (an --out full of quotes injects nothing), the output folder is checked before the run
 // and replaced as one set (a SIGKILLed run leaves the previous set; leftovers are cleaned by the
-// next run; manifest.json lists the set), and stdout on /dev/full is an error.
+// next run; manifest.json lists the set), stdout on /dev/full is an error, and every numeric
+// flag's range is checked under its own name.
 #include <fcntl.h>
 #include <sys/file.h>
 #include <sys/wait.h>
@@ -247,6 +248,48 @@ TEST_F(BenchCliTest, StdoutOnAFullDeviceIsAnError) {
   EXPECT_NE(rc, 0);
   EXPECT_EQ(rc, 1) << Stderr();
   EXPECT_TRUE(absl::StrContains(Stderr(), "stdout")) << Stderr();
+}
+
+// Item 19: `--prior-vmax nan` was accepted and then blamed on --predictors. Every numeric flag
+// is checked under its own name, before any work.
+TEST_F(BenchCliTest, EveryOutOfRangeNumberIsAFlagErrorNamingTheFlag) {
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"--prior-vmax", "nan"}, "--prior-vmax"},
+      {{"--dataset", "/nonexistent", "--prior-vmax", "nan"}, "--prior-vmax"},
+      {{"--prior-vmax", "inf"}, "--prior-vmax"},
+      {{"--prior-vmax", "1e400"}, "--prior-vmax"},
+      {{"--prior-vmax", "0"}, "--prior-vmax"},
+      {{"--prior-vmax", "-1"}, "--prior-vmax"},
+      {{"--prior-distance", "nan"}, "--prior-distance"},
+      {{"--prior-distance", "-0.1"}, "--prior-distance"},
+      {{"--seeds", "0"}, "--seeds"},
+      {{"--seeds", "99999999999"}, "--seeds"},
+      {{"--seeds", "10001"}, "--seeds"},
+      {{"--seed", "-1"}, "--seed"},
+      {{"--seed", "18446744073709551615", "--seeds", "2"}, "--seed"},
+      {{"--rounds", "-1"}, "--rounds"},
+      {{"--rounds", "nan"}, "--rounds"},
+      {{"--jobs", "0"}, "--jobs"},
+      {{"--jobs", "65"}, "--jobs"},
+      {{"--max-windows", "-1"}, "--max-windows"},
+      {{"--render-width", "1e9"}, "--render-width"},
+      {{"--out", ""}, "--out"},
+      {{"--plot-script", "/nonexistent/plots.py"}, "--plot-script"},
+  };
+  for (const auto& [args, flag] : cases) {
+    SCOPED_TRACE(absl::StrCat(args[0], " ", args.size() > 1 ? args[1] : ""));
+    std::vector<std::string> full = args;
+    full.insert(full.end(), {"--out", (dir_ / "never").string()});
+    if (args[0] == "--out") full = args;
+    EXPECT_EQ(Run(full, {}, seconds(60)), 2) << Stderr();
+    const std::string err = Stderr();
+    EXPECT_TRUE(absl::StrContains(err, flag)) << err;
+    if (flag == "--prior-vmax") {
+      EXPECT_FALSE(absl::StrContains(err, "--predictors")) << err;
+    }
+    EXPECT_FALSE(fs::exists(dir_ / "never" / "metrics.csv"));
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "never")) << "a refused run leaves no output folder behind";
 }
 
 }  // namespace
