@@ -162,7 +162,8 @@ def main(argv):
     plot_doorway(summary, out)
     plot_trajectories_and_theta(load_jsonl(os.path.join(out, "episodes.jsonl")), out)
     pngs = sorted(p for p in os.listdir(out) if p.endswith(".png"))
-    print(f"plots: {', '.join(os.path.join(out, p) for p in pngs)}")
+    # Names only: atom-bench has us draw in a staging folder and moves the plots into --out after.
+    print(f"plots: {', '.join(pngs)}")
     return 0
 
 
