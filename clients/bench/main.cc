@@ -12,21 +12,32 @@
 // Closed loop: progress with ETA on stderr; the per-round table, the paper-style comparison
 // and the claims on stdout; DIR/metrics.csv (one row per scenario × predictor × seed × round),
 // DIR/summary.json (means and 95% CIs over seeds), DIR/episodes.jsonl (every step, every
-// prediction, θ̂), DIR/rounds.jsonl, and PNG plots (clients/bench/plots.py, matplotlib) —
-// all written atomically. --server runs the same loop through atomd's services (the metrics are
+// prediction, θ̂), DIR/rounds.jsonl, and PNG plots (clients/bench/plots.py, matplotlib, run as
+// `/usr/bin/python3 SCRIPT STAGING_DIR` without a shell) — replacing the previous run's files as
+// one set, listed in DIR/manifest.json (the rule: clients/bench/output_dir.h). --server runs the same loop through atomd's services (the metrics are
 // byte-identical); --render draws the frames of chosen rounds (clients/bench/render_frames.h).
 // --planner mlp runs a trained policy (clients/python/examples/train_ppo.py exports it;
 // clients/bench/mlp_policy.h) with the predictor its weights name ("none" if it was trained
 // without predictions).
-// Exit status: 0 on success, 1 on a run error, 2 on bad arguments.
+// Exit status: 0 on success, 1 on a run error (a failed plot or render, stdout not writable), 2
+// on bad arguments (every numeric flag is range-checked; --out must be a writable folder before
+// the run starts).
+#include <spawn.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <exception>
 #include <filesystem>
+#include <limits>
 #include <iostream>
 #include <map>
+#include <set>
 #include <memory>
 #include <string>
 #include <vector>
@@ -35,6 +46,7 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/ascii.h"
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_split.h"
@@ -42,14 +54,56 @@
 #include "clients/bench/experiment.h"
 #include "clients/bench/mlp_policy.h"
 #include "clients/bench/output.h"
+#include "clients/bench/output_dir.h"
 #include "clients/bench/remote_parts.h"
 #include "clients/bench/render_frames.h"
 #include "clients/bench/summary.h"
 #include "clients/cpp/connection.h"
 #include "env/scenario_loader.h"
 
+extern char** environ;
+
 namespace atom::bench {
 namespace {
+
+constexpr char kPython[] = "/usr/bin/python3";
+constexpr int kMaxSeeds = 10000;
+constexpr int kMaxRounds = 10000;         // the scenario's own count is checked by the run
+constexpr int kMaxWindows = 1000000;
+constexpr double kMaxPriorSpeed = 20.0;   // m/s
+constexpr double kMaxPriorDistance = 20.0;  // m
+
+// A CLI11 check of a real-valued flag: a finite number in [low, high] ((low, high] if
+// `low_open`). "nan", "inf" and numbers beyond double's range are refused — CLI::PositiveNumber
+// lets NaN through, which then failed later under another flag's name. CLI11 prefixes the
+// message with the flag's name.
+CLI::Validator FiniteIn(double low, double high, bool low_open) {
+  return CLI::Validator(
+      [=](std::string& text) -> std::string {
+        double v = 0.0;
+        if (!absl::SimpleAtod(text, &v) || !std::isfinite(v)) return absl::StrCat("'", text, "' is not a finite number");
+        if (!((low_open ? v > low : v >= low) && v <= high)) {
+          return absl::StrCat(text, " is not in ", low_open ? "(" : "[", low, ", ", high, "]");
+        }
+        return std::string();
+      },
+      absl::StrCat("NUMBER in ", low_open ? "(" : "[", low, ", ", high, "]"));
+}
+
+// A CLI11 check of an unsigned flag: decimal digits only (CLI11 reads "-1" into a uint64 as
+// 2^64 - 1).
+CLI::Validator Unsigned() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        std::uint64_t v = 0;
+        if (text.empty() || !absl::ascii_isdigit(static_cast<unsigned char>(text.front())) ||
+            !absl::SimpleAtoi(text, &v)) {
+          return absl::StrCat("'", text, "' is not an integer in [0, 2^64 - 1]");
+        }
+        return std::string();
+      },
+      "UINT64");
+}
 
 struct Args {
   std::string scenario = "all";
@@ -76,6 +130,7 @@ struct Args {
   std::string render;
   std::string render_rounds = "first,middle,last";
   int render_width = 640;
+  std::vector<std::string> command;  // argv, for the manifest
 };
 
 std::vector<std::string> SplitList(const std::string& s) {
@@ -156,6 +211,29 @@ int RenderFrames(const Args& args, const std::vector<RunResult>& runs,
   return 0;
 }
 
+// Runs `python3 SCRIPT DIR` as a child without a shell (the paths are argv elements, never parsed
+// as shell text) and waits for it. OK if it exited with status 0; otherwise how it ended.
+absl::Status RunPlotScript(const std::filesystem::path& script, const std::filesystem::path& dir) {
+  const std::vector<std::string> args = {kPython, script.string(), dir.string()};
+  std::vector<char*> argv;
+  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  pid_t pid = -1;
+  if (const int rc = posix_spawn(&pid, kPython, nullptr, nullptr, argv.data(), environ); rc != 0) {
+    return absl::InternalError(absl::StrCat("cannot start ", kPython, ": ", std::strerror(rc)));
+  }
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) return absl::InternalError(absl::StrCat("waiting for ", kPython, ": ", std::strerror(errno)));
+  }
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return absl::OkStatus();
+  const std::string how = WIFEXITED(status) ? absl::StrCat("exited with status ", WEXITSTATUS(status))
+                          : WIFSIGNALED(status) ? absl::StrCat("was killed by signal ", WTERMSIG(status), " (",
+                                                               strsignal(WTERMSIG(status)), ")")
+                                                : std::string("ended abnormally");
+  return absl::InternalError(absl::StrCat(kPython, " ", script.string(), " ", how));
+}
+
 int RunClosedLoop(const Args& args) {
   ExperimentConfig config;
   config.scenarios = args.scenario == "all" ? env::BuiltinScenarioNames() : std::vector<std::string>{args.scenario};
@@ -223,6 +301,39 @@ int RunClosedLoop(const Args& args) {
       render_scenarios.emplace(spec->name, *std::move(spec));
     }
   }
+  std::filesystem::path plot_script;
+  if (args.plots) {
+    std::error_code ec;
+    plot_script = std::filesystem::absolute(args.plot_script, ec);  // never read by python as an option
+    if (ec || !std::filesystem::is_regular_file(plot_script, ec)) {
+      std::cerr << "atom-bench: --plot-script '" << args.plot_script << "': no such file (or give --no-plots)\n";
+      return 2;
+    }
+    if (::access(kPython, X_OK) != 0) {
+      std::cerr << "atom-bench: the plots need " << kPython << " (with matplotlib): " << std::strerror(errno)
+                << "; give --no-plots\n";
+      return 2;
+    }
+  }
+  if (!args.render.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(args.render, ec);
+    if (ec || !std::filesystem::is_directory(args.render, ec) || ::access(args.render.c_str(), W_OK) != 0) {
+      std::cerr << "atom-bench: --render '" << args.render << "': cannot create or write the folder"
+                << (ec ? absl::StrCat(": ", ec.message()) : std::string()) << "\n";
+      return 2;
+    }
+  }
+  // The output folder is checked (and locked) before the run, not found unwritable after it.
+  absl::StatusOr<std::unique_ptr<OutputDir>> out_dir = OutputDir::Open(args.out, "closed_loop", args.command);
+  if (!out_dir.ok()) {
+    std::cerr << "atom-bench: " << out_dir.status().message() << "\n";
+    return 2;
+  }
+  for (const std::string& name : (*out_dir)->removed_leftovers()) {
+    std::cerr << "atom-bench: removed " << name << " (left by an interrupted run) from " << args.out << "\n";
+  }
+
   Progress progress;
   absl::StatusOr<std::vector<RunResult>> runs = RunExperiment(
       config, [&](const RunLabels& l, const RoundResult& r, int done, int total) { progress.Update(l, r, done, total); });
@@ -247,36 +358,61 @@ int RunClosedLoop(const Args& args) {
             << ComparisonTable(summary) << "\nClaims of the paper:\n"
             << ClaimsReport(summary);
 
-  if (!args.render.empty()) {
-    if (int rc = RenderFrames(args, *runs, render_scenarios); rc != 0) return rc;
-  }
-
-  const std::filesystem::path out(args.out);
+  // The data files and the plots go into the staging folder, then into --out as one set.
+  OutputDir& out = **out_dir;
+  const std::set<std::string> data_files = {"metrics.csv", "summary.json", "episodes.jsonl", "rounds.jsonl"};
   for (const auto& [file, contents] :
        {std::pair<std::string, std::string>{"metrics.csv", csv}, {"summary.json", summary.dump(2) + "\n"},
         {"episodes.jsonl", episodes}, {"rounds.jsonl", rounds_jsonl}}) {
-    if (absl::Status s = WriteFileAtomically(out / file, contents); !s.ok()) {
+    if (absl::Status s = out.Write(file, contents); !s.ok()) {
       std::cerr << "atom-bench: " << s.message() << "\n";
       return 1;
     }
   }
-  std::cout << "\nwrote " << (out / "metrics.csv").string() << ", summary.json, episodes.jsonl, rounds.jsonl\n";
+  int rc = 0;
+  bool plotted = false;
   if (args.plots) {
-    const std::string command = absl::StrCat("/usr/bin/python3 '", args.plot_script, "' '", out.string(), "'");
     std::cout << std::flush;  // the script's output must follow ours, not land inside it
-    if (std::system(command.c_str()) != 0) {
-      std::cerr << "atom-bench: plotting failed (" << command << "); the data files are complete\n";
-      return 1;
+    if (absl::Status s = RunPlotScript(plot_script, std::filesystem::absolute(out.staging())); !s.ok()) {
+      std::cerr << "atom-bench: plotting failed: " << s.message() << "; the data files are complete, without plots\n";
+      rc = 1;
+    } else {
+      plotted = true;
     }
   }
-  return 0;
+  absl::StatusOr<std::vector<std::string>> committed = out.Commit(plotted ? nullptr : &data_files);
+  if (!committed.ok()) {
+    std::cerr << "atom-bench: " << committed.status().message() << "\n";
+    return 1;
+  }
+  std::cout << "\nwrote " << (out.dir() / "metrics.csv").string() << ", summary.json, episodes.jsonl, rounds.jsonl"
+            << (committed->size() > data_files.size() ? absl::StrCat(" and ", committed->size() - data_files.size(), " plots")
+                                                      : std::string())
+            << " (listed in " << (out.dir() / OutputDir::kManifest).string() << ")\n";
+  if (!args.render.empty()) {
+    if (int render_rc = RenderFrames(args, *runs, render_scenarios); render_rc != 0) rc = render_rc;
+  }
+  return rc;
+}
+
+// stdout is where the tables go: a failed write (a full disk, /dev/full, a closed pipe) must not
+// end in exit status 0.
+int CheckStdout(int rc) {
+  std::cout.flush();
+  if (!std::cout.good() || std::fflush(stdout) != 0 || std::ferror(stdout) != 0) {
+    std::cerr << "atom-bench: cannot write to stdout: " << std::strerror(errno) << "\n";
+    return rc == 0 ? 1 : rc;
+  }
+  return rc;
 }
 
 }  // namespace
 }  // namespace atom::bench
 
-int main(int argc, char** argv) {
+int Main(int argc, char** argv) {
+  using atom::bench::FiniteIn;
   atom::bench::Args args;
+  args.command.assign(argv, argv + argc);
   CLI::App app{"atom-bench: the AToM paper's experiments (closed loop) and real-pedestrian evaluation (--dataset)"};
   app.add_option("--scenario", args.scenario, "exchange, corridor, doorway, all, or a .textproto path")
       ->capture_default_str();
@@ -287,10 +423,13 @@ int main(int argc, char** argv) {
   app.add_option("--mlp-weights", args.mlp_weights, "--planner mlp: the policy's JSON weights (train_ppo.py)")
       ->check(CLI::ExistingFile);
   app.add_option("--seeds", args.seeds, "runs per scenario and predictor (seeds S, S+1, ...)")
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::Range(1, atom::bench::kMaxSeeds))
       ->capture_default_str();
-  app.add_option("--seed", args.seed, "first run seed (each round derives its own)")->capture_default_str();
-  app.add_option("--rounds", args.rounds, "rounds per run from round 1 (default: all)")->check(CLI::NonNegativeNumber);
+  app.add_option("--seed", args.seed, "first run seed (each round derives its own)")
+      ->check(atom::bench::Unsigned())
+      ->capture_default_str();
+  app.add_option("--rounds", args.rounds, "rounds per run from round 1 (default: all)")
+      ->check(CLI::Range(0, atom::bench::kMaxRounds));
   app.add_option("--jobs", args.jobs, "runs (or dataset windows) in parallel")->check(CLI::Range(1, 64))->capture_default_str();
   app.add_option("--out", args.out, "output directory")->capture_default_str();
   app.add_option("--dynamics", args.dynamics, "the game's dynamics (atom, game_static): single_integrator, "
@@ -302,11 +441,11 @@ int main(int argc, char** argv) {
   app.add_option("--dataset", args.dataset, "evaluate predictors on an ETH/UCY folder instead of the closed loop");
   app.add_option("--goals", args.goals, "--dataset: goal sources for atom/sf: heading, track_end")->capture_default_str();
   app.add_option("--max-windows", args.max_windows, "--dataset: evenly spaced windows per scene (0: all)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0, atom::bench::kMaxWindows));
   app.add_option("--prior-vmax", args.prior.v_max, "--dataset: AToM prior speed limit of a pedestrian (m/s)")
-      ->check(CLI::PositiveNumber)->capture_default_str();
+      ->check(FiniteIn(0.0, atom::bench::kMaxPriorSpeed, /*low_open=*/true))->capture_default_str();
   app.add_option("--prior-distance", args.prior.preferred_distance, "--dataset: AToM prior preferred distance (m)")
-      ->check(CLI::NonNegativeNumber)->capture_default_str();
+      ->check(FiniteIn(0.0, atom::bench::kMaxPriorDistance, /*low_open=*/false))->capture_default_str();
   app.add_option("--server", args.server, "run the closed loop through atomd at host:port (env, predictor, planner)");
   app.add_option("--auth-token-file", args.auth_token_file, "--server: file holding the bearer token")
       ->check(CLI::ExistingFile);
@@ -322,14 +461,34 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   args.predictors_given = app.count("--predictors") > 0;
+  if (args.seed > std::numeric_limits<std::uint64_t>::max() - static_cast<std::uint64_t>(args.seeds - 1)) {
+    std::cerr << "atom-bench: --seed " << args.seed << " with --seeds " << args.seeds
+              << ": the last seed would exceed 2^64 - 1\n";
+    return 2;
+  }
+  if (args.out.empty()) {
+    std::cerr << "atom-bench: --out: empty; give an output folder\n";
+    return 2;
+  }
   if (!args.dataset.empty()) {
     if (!args.server.empty() || !args.render.empty()) {
       std::cerr << "atom-bench: --server and --render apply to the closed loop, not to --dataset\n";
       return 2;
     }
     const bool predictors_given = app.count("--predictors") > 0;
-    return atom::bench::RunDatasetMode(args.dataset, predictors_given ? args.predictors : "cv,sf,atom", args.goals,
-                                       args.max_windows, args.jobs, args.prior, args.out);
+    return atom::bench::CheckStdout(atom::bench::RunDatasetMode(args.dataset,
+                                                                predictors_given ? args.predictors : "cv,sf,atom",
+                                                                args.goals, args.max_windows, args.jobs, args.prior,
+                                                                args.out, args.command));
   }
-  return atom::bench::RunClosedLoop(args);
+  return atom::bench::CheckStdout(atom::bench::RunClosedLoop(args));
+}
+
+int main(int argc, char** argv) {
+  try {
+    return Main(argc, argv);
+  } catch (const std::exception& e) {  // a last resort: the known error paths return a status
+    std::cerr << "atom-bench: unexpected error: " << e.what() << "\n";
+    return 1;
+  }
 }
