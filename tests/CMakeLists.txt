@@ -20,13 +20,64 @@ target_compile_definitions(atom_testing INTERFACE
   ATOM_SHARED_DIR="${ATOM_SHARED_DIR}" ATOM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(atom_testing INTERFACE GTest::gtest GTest::gmock GTest::gtest_main nlohmann_json::nlohmann_json)
 
-# atom_add_test(NAME src... [LIBS lib...]): one GoogleTest executable, each TEST a ctest case.
+# ctest labels (ctest -L / -LE), which the sanitizer presets select by:
+#   atom, env, server, clients   the folder of the test (every test has one)
+#   grpc        the test runs a real in-process atomd (links atom_server): the server, its
+#               registry and worker pool, and the C++ clients over loopback
+#   python      the Python client's pytest files (atomd as a subprocess)
+#   release     checks of the release build itself (deploy_check: the image's ldd rule)
+#   asan-ci     what CI runs under AddressSanitizer+UBSan (preset asan-ci): env, server and
+#               C++ client-library suites
+#   tsan-ci     what CI runs under ThreadSanitizer (preset tsan-ci): the server suites
+#               (in-process servers and the atomd binary) and the C++ client-library suites
+# Tests in ATOM_SANITIZER_CI_SKIP get neither CI label: they need the big tool binaries
+# (atom-bench, atom-bridge) or do not touch threads/memory beyond what the rest covers; the
+# full sanitizer presets (asan, tsan) still run them.
+set(ATOM_SANITIZER_CI_SKIP bench_server_test bridge_test render_test)
+# Tests outside server/ and grpc that CI also runs under TSan: the vector env's worker threads.
+set(ATOM_TSAN_CI_EXTRA vector_env_test)
+# Build targets per label: `cmake --build --preset asan-ci --target tests-asan-ci` builds only
+# the test binaries (and what they run) that `ctest -L asan-ci` runs.
+foreach(label atom env server clients grpc asan-ci tsan-ci)
+  add_custom_target(tests-${label})
+endforeach()
+
+# atom_add_test(NAME src... [LIBS lib...] [LABELS label...]): one GoogleTest executable, each
+# TEST a ctest case, labelled as above (plus LABELS).
 function(atom_add_test name)
-  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   target_link_libraries(${name} PRIVATE atom_testing atom_warnings ${ARG_LIBS})
+  get_filename_component(folder "${CMAKE_CURRENT_SOURCE_DIR}" NAME)
+  set(labels ${folder} ${ARG_LABELS})
+  if("atom_server" IN_LIST ARG_LIBS)
+    list(APPEND labels grpc)
+  endif()
+  if(NOT name IN_LIST ATOM_SANITIZER_CI_SKIP)
+    if("grpc" IN_LIST labels OR folder STREQUAL "server")
+      list(APPEND labels asan-ci tsan-ci)
+    elseif(folder STREQUAL "env")
+      list(APPEND labels asan-ci)
+    endif()
+    if(name IN_LIST ATOM_TSAN_CI_EXTRA)
+      list(APPEND labels tsan-ci)
+    endif()
+  endif()
+  list(REMOVE_DUPLICATES labels)
+  foreach(label IN LISTS labels)
+    if(TARGET tests-${label})
+      add_dependencies(tests-${label} ${name})
+    endif()
+  endforeach()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  # gtest_discover_tests(PROPERTIES) flattens a list value (LABELS a;b would set a property
+  # "b"), so the labels go on through a ctest include file read after the discovered tests:
+  # it labels every test of ${name}_TESTS, the list the discovery script defines.
+  set(label_file "${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake")
+  file(WRITE "${label_file}"
+    "if(DEFINED ${name}_TESTS)\n  set_tests_properties(\${${name}_TESTS} PROPERTIES LABELS \"${labels}\")\nendif()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${label_file}")
 endfunction()
 
 add_subdirectory(atom)

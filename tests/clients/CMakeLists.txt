@@ -27,3 +27,7 @@ add_dependencies(bridge_test atom-bridge)
 atom_add_test(bench_server_test bench_server_test.cc LIBS atom_server atom_client atom_bench_remote)
 target_compile_definitions(bench_server_test PRIVATE ATOM_BENCH_PATH="$<TARGET_FILE:atom-bench>")
 add_dependencies(bench_server_test atom-bench)
+# Labels (tests/CMakeLists.txt).
+foreach(suite env spaces predictor planner errors registration vector_env train_ppo)
+  set_tests_properties(python_${suite}_test PROPERTIES LABELS "clients;python")
+endforeach()

@@ -19,3 +19,6 @@ add_test(NAME deploy_check
           --binaries $<TARGET_FILE:atomd> $<TARGET_FILE:atom-health> $<TARGET_FILE:atom-bench>)
 # Mutation fuzzing of every request type (seeded: the same requests every run).
 atom_add_test(server_fuzz_test server_fuzz_test.cc LIBS atom_server atom_client)
+# Labels (tests/CMakeLists.txt): deploy_check checks the release build's binaries, so the
+# sanitizer presets leave it out (-LE release).
+set_tests_properties(deploy_check PROPERTIES LABELS "server;release")
