@@ -5,6 +5,7 @@
 #   deploy/install-deps.sh          the build and test packages (./run, the Dockerfile's build stage)
 #   deploy/install-deps.sh train    CPU PyTorch for ./run train and the PPO smoke test of ./run test
 #   deploy/install-deps.sh image    the container tools of ./run image / image-check
+#   deploy/install-deps.sh sanitize clang with its sanitizer and libFuzzer runtimes (./run sanitize, ./run fuzz)
 set -euo pipefail
 
 set_name=${1:-build}
@@ -12,7 +13,8 @@ case "$set_name" in
   build) ;;
   train) ;;
   image) ;;
-  *) echo "install-deps: unknown package set '$set_name' (build, train or image)" >&2; exit 2 ;;
+  sanitize) ;;
+  *) echo "install-deps: unknown package set '$set_name' (build, train, image or sanitize)" >&2; exit 2 ;;
 esac
 
 build_packages=(
@@ -43,10 +45,17 @@ image_packages=(
   openssl
 )
 
+sanitize_packages=(
+  # the asan-ci / tsan-ci presets and the fuzz targets: clang 14, its ASan/UBSan/TSan and
+  # libFuzzer runtimes, llvm-symbolizer for the reports' stacks
+  clang libclang-rt-14-dev llvm
+)
+
 case "$set_name" in
   build) packages=("${build_packages[@]}") ;;
   train) packages=("${train_packages[@]}") ;;
   image) packages=("${image_packages[@]}") ;;
+  sanitize) packages=("${sanitize_packages[@]}") ;;
 esac
 
 missing=()
