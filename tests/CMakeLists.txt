@@ -9,6 +9,7 @@ elseif(EXISTS "${PROJECT_SOURCE_DIR}/../shared/golden")
 else()
   set(atom_shared_default "/work/shared")
 endif()
+option(ATOM_BUILD_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; preset asan-ci)" OFF)
 set(ATOM_SHARED_DIR "${atom_shared_default}" CACHE PATH "Path to the shared reference folder")
 if(NOT EXISTS "${ATOM_SHARED_DIR}/golden")
   message(WARNING "ATOM_SHARED_DIR=${ATOM_SHARED_DIR} has no golden/: oracle tests will fail")
@@ -26,8 +27,9 @@ target_link_libraries(atom_testing INTERFACE GTest::gtest GTest::gmock GTest::gt
 #               registry and worker pool, and the C++ clients over loopback
 #   python      the Python client's pytest files (atomd as a subprocess)
 #   release     checks of the release build itself (deploy_check: the image's ldd rule)
+#   fuzz        short libFuzzer runs over the seed corpus (tests/fuzz, ATOM_BUILD_FUZZ=ON)
 #   asan-ci     what CI runs under AddressSanitizer+UBSan (preset asan-ci): env, server and
-#               C++ client-library suites
+#               C++ client-library suites, the fuzz runs
 #   tsan-ci     what CI runs under ThreadSanitizer (preset tsan-ci): the server suites
 #               (in-process servers and the atomd binary) and the C++ client-library suites
 # Tests in ATOM_SANITIZER_CI_SKIP get neither CI label: they need the big tool binaries
@@ -84,3 +86,6 @@ add_subdirectory(atom)
 add_subdirectory(env)
 add_subdirectory(server)
 add_subdirectory(clients)
+if(ATOM_BUILD_FUZZ)
+  add_subdirectory(fuzz)
+endif()
