@@ -32,10 +32,18 @@ target_link_libraries(atom_testing INTERFACE GTest::gtest GTest::gmock GTest::gt
 #               C++ client-library suites, the fuzz runs
 #   tsan-ci     what CI runs under ThreadSanitizer (preset tsan-ci): the server suites
 #               (in-process servers and the atomd binary) and the C++ client-library suites
-# Tests in ATOM_SANITIZER_CI_SKIP get neither CI label: they need the big tool binaries
-# (atom-bench, atom-bridge) or do not touch threads/memory beyond what the rest covers; the
-# full sanitizer presets (asan, tsan) still run them.
-set(ATOM_SANITIZER_CI_SKIP bench_server_test bridge_test render_test)
+# The CI labels leave out, to fit the sanitizer builds into CI's time (the full sanitizer
+# presets asan and tsan still run them):
+#   ATOM_SANITIZER_CI_SKIP  tests needing atom-bench, atom-bridge or the atom-bench library
+#                           (bench_server_test, bridge_test, closed_loop_client_test), Cairo
+#                           drawing (render_test; server_render_test draws over RPC), and the
+#                           allocation-count tests (env_alloc_test, vector_env_alloc_test: they
+#                           count allocations, memory safety of the same steps is env_test's)
+#   ATOM_TSAN_CI_SKIP       single-threaded checks of inputs: the conversions, the bad-input
+#                           table and the seeded mutation fuzz over RPC (ASan+UBSan runs them)
+set(ATOM_SANITIZER_CI_SKIP bench_server_test bridge_test closed_loop_client_test render_test
+    env_alloc_test vector_env_alloc_test)
+set(ATOM_TSAN_CI_SKIP server_convert_test server_bad_input_test server_fuzz_test)
 # Tests outside server/ and grpc that CI also runs under TSan: the vector env's worker threads.
 set(ATOM_TSAN_CI_EXTRA vector_env_test)
 # Build targets per label: `cmake --build --preset asan-ci --target tests-asan-ci` builds only
@@ -57,12 +65,11 @@ function(atom_add_test name)
     list(APPEND labels grpc)
   endif()
   if(NOT name IN_LIST ATOM_SANITIZER_CI_SKIP)
-    if("grpc" IN_LIST labels OR folder STREQUAL "server")
-      list(APPEND labels asan-ci tsan-ci)
-    elseif(folder STREQUAL "env")
+    if("grpc" IN_LIST labels OR folder STREQUAL "server" OR folder STREQUAL "env")
       list(APPEND labels asan-ci)
     endif()
-    if(name IN_LIST ATOM_TSAN_CI_EXTRA)
+    if(("grpc" IN_LIST labels OR folder STREQUAL "server" OR name IN_LIST ATOM_TSAN_CI_EXTRA)
+       AND NOT name IN_LIST ATOM_TSAN_CI_SKIP)
       list(APPEND labels tsan-ci)
     endif()
   endif()
