@@ -36,3 +36,7 @@ add_dependencies(bench_cli_test atom-bench)
 atom_add_test(health_cli_test health_cli_test.cc LIBS atom_server atom_client)
 target_compile_definitions(health_cli_test PRIVATE ATOM_HEALTH_PATH="$<TARGET_FILE:atom-health>")
 add_dependencies(health_cli_test atom-health)
+# Labels (tests/CMakeLists.txt).
+foreach(suite env spaces predictor planner errors registration vector_env train_ppo wire retries)
+  set_tests_properties(python_${suite}_test PROPERTIES LABELS "clients;python")
+endforeach()
