@@ -1,12 +1,49 @@
 #include "clients/cpp/env_client.h"
 
+#include <algorithm>
 #include <mutex>
+#include <random>
+#include <type_traits>
 #include <set>
 #include <utility>
 
+#include "absl/strings/str_format.h"
+#include "absl/time/clock.h"
 #include "clients/cpp/client_convert.h"
 
 namespace atom::client {
+namespace {
+
+bool Retryable(const absl::Status& status) {
+  return absl::IsUnavailable(status) || absl::IsDeadlineExceeded(status);
+}
+
+// Runs `call` until it succeeds, fails for good, or `retries` repeats are used up.
+template <typename Call>
+auto WithRetries(int retries, Call call) {
+  auto result = call();
+  absl::Duration backoff = absl::Milliseconds(50);
+  for (int attempt = 0; attempt < retries; ++attempt) {
+    absl::Status status;
+    if constexpr (std::is_same_v<decltype(result), absl::Status>) {
+      status = result;
+    } else {
+      status = result.status();
+    }
+    if (status.ok() || !Retryable(status)) break;
+    absl::SleepFor(backoff);
+    backoff = std::min(2 * backoff, absl::Seconds(2));
+    result = call();
+  }
+  return result;
+}
+
+std::string RandomRequestId() {
+  std::random_device device;
+  return absl::StrFormat("%08x%08x%08x%08x", device(), device(), device(), device());
+}
+
+}  // namespace
 
 EnvClient::EnvClient(std::shared_ptr<Connection> connection)
     : connection_(std::move(connection)), stub_(v1::EnvService::NewStub(connection_->channel())) {}
@@ -79,7 +116,10 @@ absl::StatusOr<std::unique_ptr<RemoteEnv>> RemoteEnv::Create(std::shared_ptr<Con
                                                              const v1::CreateEnvRequest& request,
                                                              const RemoteEnvOptions& options) {
   std::unique_ptr<RemoteEnv> env(new RemoteEnv(std::move(connection), options));
-  absl::StatusOr<v1::CreateEnvResponse> created = env->client_.CreateEnv(request);
+  v1::CreateEnvRequest create = request;
+  if (create.request_id().empty()) create.set_request_id(RandomRequestId());
+  absl::StatusOr<v1::CreateEnvResponse> created =
+      WithRetries(options.retries, [&] { return env->client_.CreateEnv(create); });
   if (!created.ok()) return created.status();
   env->env_id_ = created->env_id();
   env->spec_proto_ = created->spec();
@@ -127,6 +167,7 @@ absl::StatusOr<env::ResetResult> RemoteEnv::Reset(std::optional<std::uint64_t> s
   request.mutable_options()->set_restart(options.restart);
   absl::StatusOr<v1::ResetResponse> response = client_.Reset(request);
   if (!response.ok()) return response.status();
+  step_ = response->step();
   ObservationFromProto(response->observation(), &observation_);
   ResetInfoFromProto(response->info(), &reset_info_);
   return env::ResetResult{&observation_, &reset_info_};
@@ -136,9 +177,14 @@ absl::StatusOr<env::StepResult> RemoteEnv::Step(const Vec2& velocity) {
   step_request_.clear_action();
   step_request_.add_action(velocity.x());
   step_request_.add_action(velocity.y());
-  const absl::Status status = stream_ != nullptr ? stream_->RoundTrip(step_request_, &step_response_)
-                                                 : client_.Step(step_request_, &step_response_);
+  step_request_.set_expected_step(step_);
+  // A failed round trip closes the stream; the next one opens a new stream.
+  const absl::Status status = WithRetries(options_.retries, [this] {
+    return stream_ != nullptr ? stream_->RoundTrip(step_request_, &step_response_)
+                              : client_.Step(step_request_, &step_response_);
+  });
   if (!status.ok()) return status;
+  step_ = step_response_.step();
   ObservationFromProto(step_response_.observation(), &observation_);
   StepInfoFromProto(step_response_.info(), [this](const std::string& name) { return Intern(name); }, &step_info_);
   return env::StepResult{&observation_, step_response_.reward(), step_response_.terminated(),

@@ -56,6 +56,10 @@ class EnvClient {
 struct RemoteEnvOptions {
   bool stream = true;            // steps over StepStream (else unary Step calls)
   bool close_on_destroy = true;  // CloseEnv in the destructor (errors ignored)
+  // How often a CreateEnv or Step that failed with UNAVAILABLE or DEADLINE_EXCEEDED is sent
+  // again (backoff 50 ms, doubling). Safe: creates carry a request_id and steps an
+  // expected_step, so the server never creates or steps twice for one call (env.proto).
+  int retries = 3;
 };
 
 class RemoteEnv final : public env::EnvInterface {
@@ -102,6 +106,7 @@ class RemoteEnv final : public env::EnvInterface {
   SceneSpec scene_;
   std::vector<std::optional<BehaviourParams>> belief_priors_;
 
+  std::uint32_t step_ = 0;  // the env's step as last answered: StepRequest.expected_step
   v1::StepRequest step_request_;
   v1::StepResponse step_response_;
   env::Observation observation_;

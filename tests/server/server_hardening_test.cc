@@ -3,7 +3,9 @@
 // ended at once by a shutdown when idle), rate-limited error lines, and protobuf's own
 // diagnostics in the JSON log. The raw-bytes checks (a malformed message inside a stream, the
 // grpc-message header as sent) are in clients/python/tests/test_wire.py.
+#include <atomic>
 #include <chrono>
+#include <thread>
 #include <memory>
 #include <string>
 #include <vector>
@@ -15,6 +17,8 @@
 #include "absl/strings/ascii.h"
 #include "absl/strings/match.h"
 #include "atom/v1/env.grpc.pb.h"
+#include "clients/cpp/env_client.h"
+#include "env/env.h"
 #include "env/scenario_loader.h"
 #include "server/service_core.h"
 #include "tests/server/test_server.h"
@@ -237,6 +241,46 @@ TEST(ServerLimitsTest, HeavyScenariosAreNeverSteppedOnAReactorThread) {
   EXPECT_TRUE(lines[0]["inline_steps"].get<bool>());
   EXPECT_FALSE(lines[1]["inline_steps"].get<bool>());
 }
+
+// The first Step's reply is lost: the server applies it, but only after the client's deadline
+// (the hook delays the work). RemoteEnv retries with the same expected_step and must end up
+// exactly where an in-process env is after the same steps, over a stream and over unary calls.
+class LostReplyTest : public ::testing::TestWithParam<bool> {};
+
+TEST_P(LostReplyTest, RemoteEnvRetriesAStepWhoseReplyWasLostAndStepsOnce) {
+  std::atomic<int> delayed{0};
+  server::ServerOptions options = testing::TestServerOptions();
+  options.before_work_for_testing = [&delayed](std::string_view method) {
+    if (method.find("Step") != std::string_view::npos && delayed.fetch_add(1) == 1) {  // the second step
+      std::this_thread::sleep_for(std::chrono::milliseconds(900));
+    }
+  };
+  auto server = TestServer::Start(options);
+  auto connection = server->Connect(absl::Milliseconds(400));
+  client::RemoteEnvOptions remote_options;
+  remote_options.stream = GetParam();
+  auto remote = client::RemoteEnv::Create(connection, "exchange", remote_options);
+  ASSERT_TRUE(remote.ok()) << remote.status();
+  absl::StatusOr<env::Env> local = env::MakeEnv("exchange");
+  ASSERT_TRUE(local.ok());
+  ASSERT_TRUE((*remote)->Reset(5, {}).ok());
+  ASSERT_TRUE(local->Reset(5, {}).ok());
+  for (int k = 0; k < 4; ++k) {
+    const Vec2 action(0.3, 0.05 * k);
+    absl::StatusOr<env::StepResult> r = (*remote)->Step(action);
+    ASSERT_TRUE(r.ok()) << k << ": " << r.status();
+    absl::StatusOr<env::StepResult> l = local->Step(action);
+    ASSERT_TRUE(l.ok());
+    EXPECT_EQ(r->observation->step, l->observation->step) << k;
+    for (size_t a = 0; a < l->observation->agents.size(); ++a) {
+      EXPECT_EQ(r->observation->agents[a].position, l->observation->agents[a].position) << k << " " << a;
+    }
+  }
+  EXPECT_GE(delayed.load(), 5);  // 4 steps + at least one retry
+  ASSERT_TRUE((*remote)->Close().ok());
+}
+
+INSTANTIATE_TEST_SUITE_P(StreamAndUnary, LostReplyTest, ::testing::Bool());
 
 TEST(ServerLimitsTest, OneClientCannotTakeEveryEnvSlot) {
   server::ServerOptions options = testing::TestServerOptions();
