@@ -23,3 +23,4 @@ atom_add_test(server_hardening_test server_hardening_test.cc LIBS atom_server at
 # Labels (tests/CMakeLists.txt): deploy_check checks the release build's binaries, so the
 # sanitizer presets leave it out (-LE release).
 set_tests_properties(deploy_check PROPERTIES LABELS "server;release")
+atom_add_test(server_units_test server_units_test.cc LIBS atom_server)
