@@ -27,6 +27,8 @@ absl::Status CheckOptions(const ServerOptions& o) {
   if (o.listen.empty()) return absl::InvalidArgumentError("--listen: empty address");
   if (o.workers < 0) return absl::InvalidArgumentError("--workers: must be >= 0 (0 = one per hardware thread)");
   if (o.max_queue < 1) return absl::InvalidArgumentError("--max-queue: must be >= 1");
+  if (o.light_workers < 1) return absl::InvalidArgumentError("--light-workers: must be >= 1");
+  if (o.max_queue_bytes < 1) return absl::InvalidArgumentError("--max-queue-mb: must be > 0");
   if (o.max_envs < 1) return absl::InvalidArgumentError("--max-envs: must be >= 1");
   if (o.max_sessions < 1) return absl::InvalidArgumentError("--max-sessions: must be >= 1");
   if (o.max_envs_per_peer < 0) return absl::InvalidArgumentError("--max-envs-per-peer: must be >= 0");
@@ -133,6 +135,7 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
     if (server->server_ != nullptr) server->server_->Shutdown();
     server->server_.reset();
     server->core_->pool.Stop();
+    server->core_->light_pool.Stop();
     return absl::UnavailableError(absl::StrCat(
         "cannot listen on '", options.listen,
         "' (address in use, not a local address, or unreadable TLS key/certificate)"));
@@ -158,6 +161,7 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
                  {"mutual_tls", !options.tls_client_ca_pem.empty()},
                  {"auth", !options.auth_token.empty()},
                  {"workers", static_cast<std::int64_t>(core.pool.threads())},
+                 {"light_workers", static_cast<std::int64_t>(core.light_pool.threads())},
                  {"max_envs", static_cast<std::int64_t>(options.max_envs)},
                  {"max_sessions", static_cast<std::int64_t>(options.max_sessions)},
                  {"idle_timeout_s", absl::ToDoubleSeconds(options.idle_timeout)}});
@@ -211,6 +215,7 @@ void Server::Shutdown(absl::Duration grace) {
   server_->Shutdown(std::chrono::system_clock::now() + absl::ToChronoNanoseconds(std::max(grace, absl::ZeroDuration())));
   server_->Wait();
   core_->pool.Stop();
+  core_->light_pool.Stop();
   if (reaper_.joinable()) reaper_.join();
   env_service_->CloseAll();
   predictor_service_->CloseAll();

@@ -89,31 +89,35 @@ EnvServiceImpl::EnvServiceImpl(ServerCore& core, PredictorServiceImpl& predictor
 grpc::ServerUnaryReactor* EnvServiceImpl::ListScenarios(grpc::CallbackServerContext* context,
                                                         const v1::ListScenariosRequest* request,
                                                         v1::ListScenariosResponse* response) {
-  return RunUnary(core_, context, "EnvService/ListScenarios", [this, response] {
-    *response = scenarios_;
-    return absl::OkStatus();
-  });
+  return RunUnary(
+      core_, context, "EnvService/ListScenarios",
+      [this, response] {
+        *response = scenarios_;
+        return absl::OkStatus();
+      },
+      nullptr, Admit(*request, Lane::kLight));
 }
 
 grpc::ServerUnaryReactor* EnvServiceImpl::CreateEnv(grpc::CallbackServerContext* context,
                                                     const v1::CreateEnvRequest* request,
                                                     v1::CreateEnvResponse* response) {
   return RunUnary(core_, context, "EnvService/CreateEnv",
-                  [this, context, request, response] { return DoCreate(context, *request, response); });
+                  [this, context, request, response] { return DoCreate(context, *request, response); }, nullptr,
+                  Admit(*request));
 }
 
 grpc::ServerUnaryReactor* EnvServiceImpl::Reset(grpc::CallbackServerContext* context, const v1::ResetRequest* request,
                                                 v1::ResetResponse* response) {
   return RunUnary(
       core_, context, "EnvService/Reset", [this, request, response] { return *DoReset(*request, response, true); },
-      [this, request, response] { return DoReset(*request, response, false); });
+      [this, request, response] { return DoReset(*request, response, false); }, Admit(*request));
 }
 
 grpc::ServerUnaryReactor* EnvServiceImpl::Step(grpc::CallbackServerContext* context, const v1::StepRequest* request,
                                                v1::StepResponse* response) {
   return RunUnary(
       core_, context, "EnvService/Step", [this, request, response] { return *DoStep(*request, response, true); },
-      [this, request, response] { return DoStep(*request, response, false); });
+      [this, request, response] { return DoStep(*request, response, false); }, Admit(*request));
 }
 
 RawBidiReactor* EnvServiceImpl::OpenStepStream(grpc::CallbackServerContext* context) {
@@ -128,14 +132,16 @@ RawBidiReactor* EnvServiceImpl::OpenStepStream(grpc::CallbackServerContext* cont
 grpc::ServerUnaryReactor* EnvServiceImpl::CloseEnv(grpc::CallbackServerContext* context,
                                                    const v1::CloseEnvRequest* request,
                                                    v1::CloseEnvResponse* response) {
-  return RunUnary(core_, context, "EnvService/CloseEnv",
-                  [this, request, response] { return DoClose(*request, response); });
+  return RunUnary(
+      core_, context, "EnvService/CloseEnv", [this, request, response] { return DoClose(*request, response); },
+      nullptr, Admit(*request, Lane::kLight));
 }
 
 grpc::ServerUnaryReactor* EnvServiceImpl::Render(grpc::CallbackServerContext* context, const v1::RenderRequest* request,
                                                  v1::RenderResponse* response) {
-  return RunUnary(core_, context, "EnvService/Render",
-                  [this, request, response] { return DoRender(*request, response); });
+  return RunUnary(
+      core_, context, "EnvService/Render", [this, request, response] { return DoRender(*request, response); },
+      nullptr, Admit(*request));
 }
 
 absl::Status EnvServiceImpl::DoCreate(const grpc::CallbackServerContext* context, const v1::CreateEnvRequest& request,
@@ -454,21 +460,24 @@ grpc::ServerUnaryReactor* EnvServiceImpl::CreateVectorEnv(grpc::CallbackServerCo
                                                           const v1::CreateVectorEnvRequest* request,
                                                           v1::CreateVectorEnvResponse* response) {
   return RunUnary(core_, context, "EnvService/CreateVectorEnv",
-                  [this, context, request, response] { return DoCreateVector(context, *request, response); });
+                  [this, context, request, response] { return DoCreateVector(context, *request, response); },
+                  nullptr, Admit(*request));
 }
 
 grpc::ServerUnaryReactor* EnvServiceImpl::VectorReset(grpc::CallbackServerContext* context,
                                                       const v1::VectorResetRequest* request,
                                                       v1::VectorResetResponse* response) {
   return RunUnary(core_, context, "EnvService/VectorReset",
-                  [this, request, response] { return DoVectorReset(*request, response); });
+                  [this, request, response] { return DoVectorReset(*request, response); }, nullptr,
+                  Admit(*request));
 }
 
 grpc::ServerUnaryReactor* EnvServiceImpl::VectorStep(grpc::CallbackServerContext* context,
                                                      const v1::VectorStepRequest* request,
                                                      v1::VectorStepResponse* response) {
   return RunUnary(core_, context, "EnvService/VectorStep",
-                  [this, request, response] { return DoVectorStep(*request, response); });
+                  [this, request, response] { return DoVectorStep(*request, response); }, nullptr,
+                  Admit(*request));
 }
 
 RawBidiReactor* EnvServiceImpl::OpenVectorStepStream(grpc::CallbackServerContext* context) {
@@ -482,7 +491,8 @@ grpc::ServerUnaryReactor* EnvServiceImpl::CloseVectorEnv(grpc::CallbackServerCon
                                                          const v1::CloseVectorEnvRequest* request,
                                                          v1::CloseVectorEnvResponse* response) {
   return RunUnary(core_, context, "EnvService/CloseVectorEnv",
-                  [this, request, response] { return DoCloseVector(*request, response); });
+                  [this, request, response] { return DoCloseVector(*request, response); }, nullptr,
+                  Admit(*request, Lane::kLight));
 }
 
 absl::Status EnvServiceImpl::DoCreateVector(const grpc::CallbackServerContext* context,

@@ -1,7 +1,8 @@
 // atomd: the AToM Gym gRPC server (EnvService, PredictorService, PlannerService, health,
 // reflection). With no flags it serves the built-in scenarios on 127.0.0.1:50051.
 //
-//   atomd [--listen HOST:PORT] [--workers N] [--max-queue N] [--max-envs N] [--max-sessions N]
+//   atomd [--listen HOST:PORT] [--workers N] [--light-workers N] [--max-queue N] [--max-queue-mb MB]
+//         [--max-envs N] [--max-sessions N]
 //         [--max-envs-per-peer N] [--max-sessions-per-peer N]
 //         [--max-streams N] [--max-streams-per-connection N]
 //         [--max-vector-envs N] [--max-vector-threads N]
@@ -86,6 +87,7 @@ int main(int argc, char** argv) {
   double idle_timeout_s = absl::ToDoubleSeconds(options.idle_timeout);
   double shutdown_grace_s = 30.0;
   double session_memory_mb = static_cast<double>(options.max_session_bytes) / (1 << 20);
+  double queue_mb = static_cast<double>(options.max_queue_bytes) / (1 << 20);
   std::string tls_cert, tls_key, tls_client_ca, token_file;
 
   CLI::App app{"atomd: the AToM Gym gRPC server (environments, predictors, planner)"};
@@ -93,7 +95,12 @@ int main(int argc, char** argv) {
       ->capture_default_str()->check(ListenAddress());
   app.add_option("--workers", options.workers, "worker threads for the services' work (0: one per hardware thread)")
       ->capture_default_str()->check(InRange(0, kMaxWorkers));
-  app.add_option("--max-queue", options.max_queue, "requests waiting for a worker before RESOURCE_EXHAUSTED")
+  app.add_option("--light-workers", options.light_workers,
+                 "worker threads for calls that cannot take long (lists, closes, cheap steps, cv/sf Observes)")
+      ->capture_default_str()->check(InRange(1, kMaxWorkers));
+  app.add_option("--max-queue", options.max_queue, "requests waiting for a worker (per lane) before RESOURCE_EXHAUSTED")
+      ->capture_default_str()->check(InRange(1, 1 << 20));
+  app.add_option("--max-queue-mb", queue_mb, "bytes (MiB) the requests waiting for a worker may hold together")
       ->capture_default_str()->check(InRange(1, 1 << 20));
   app.add_option("--max-envs", options.max_envs, "open environments at most")->capture_default_str()
       ->check(InRange(1, 1 << 20));
@@ -146,6 +153,7 @@ int main(int argc, char** argv) {
 
   options.idle_timeout = absl::Seconds(idle_timeout_s);
   options.max_session_bytes = static_cast<std::int64_t>(session_memory_mb * (1 << 20));
+  options.max_queue_bytes = static_cast<std::int64_t>(queue_mb * (1 << 20));
   // A security flag that is given must take effect: an empty path or an empty file is an error,
   // never a silent fall-back to plaintext, to one-sided TLS or to no authentication.
   struct SecretFile {

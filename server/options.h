@@ -16,8 +16,12 @@ struct ServerOptions {
   std::string listen = "127.0.0.1:50051";
   // Worker threads for the services' work; 0 = one per hardware thread (at least 2).
   int workers = 0;
-  // Requests that may wait for a worker before new ones get RESOURCE_EXHAUSTED.
+  // Workers of the light lane (lists, closes, cheap steps, cv/sf Observes: service_core.h Lane).
+  int light_workers = 1;
+  // Requests that may wait for a worker (per lane) before new ones get RESOURCE_EXHAUSTED, and
+  // the bytes all waiting requests may hold together.
   int max_queue = 1024;
+  std::int64_t max_queue_bytes = std::int64_t{256} << 20;
   // Open streams (StepStream, VectorStepStream, ObserveStream) in total, and concurrent HTTP/2
   // streams (calls) per client connection; beyond them RESOURCE_EXHAUSTED / the client waits.
   int max_streams = 1024;

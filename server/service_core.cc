@@ -27,7 +27,10 @@ bool ConstantTimeEquals(std::string_view a, std::string_view b) {
 }  // namespace
 
 ServerCore::ServerCore(const ServerOptions& options_in)
-    : options(options_in), log(options_in.log_sink), pool(WorkerCount(options_in), options_in.max_queue) {
+    : options(options_in),
+      log(options_in.log_sink),
+      pool(WorkerCount(options_in), options_in.max_queue),
+      light_pool(options_in.light_workers, options_in.max_queue) {
   limits.max_scenario_bytes = options.max_scenario_bytes;
   limits.max_predictor_threads = options.max_predictor_threads;
   limits.max_vector_envs = options.max_vector_envs;
@@ -94,9 +97,27 @@ std::string PeerKey(std::string_view peer) {
   return colon <= 5 ? std::string(peer) : std::string(peer.substr(0, colon));
 }
 
-absl::Status BusyStatus(const ServerCore& core) {
-  return absl::ResourceExhaustedError(absl::StrCat("server busy: ", core.pool.queued(), " requests queued for ",
-                                                   core.pool.threads(), " workers (--workers, --max-queue); retry later"));
+bool ServerCore::ReserveQueueBytes(std::int64_t bytes) {
+  const std::int64_t limit = options.max_queue_bytes;
+  std::int64_t queued = queued_bytes.load();
+  do {
+    if (queued + bytes > limit && queued > 0) return false;  // one request alone is always admitted
+  } while (!queued_bytes.compare_exchange_weak(queued, queued + bytes));
+  return true;
+}
+
+absl::Status BusyStatus(const ServerCore& core, Lane lane) {
+  const WorkerPool& pool = lane == Lane::kLight ? core.light_pool : core.pool;
+  return absl::ResourceExhaustedError(absl::StrCat(
+      "server busy: ", pool.queued(), " requests queued for ", pool.threads(),
+      lane == Lane::kLight ? " light workers (--light-workers, --max-queue)" : " workers (--workers, --max-queue)",
+      "; retry later"));
+}
+
+absl::Status QueueBytesStatus(const ServerCore& core, std::int64_t bytes) {
+  return absl::ResourceExhaustedError(absl::StrCat(
+      "server busy: the requests waiting for a worker hold ", core.queued_bytes.load(), " bytes; ", bytes,
+      " more would pass --max-queue-mb (", core.options.max_queue_bytes >> 20, " MiB); retry later"));
 }
 
 void LogRpcError(ServerCore& core, std::string_view method, const grpc::CallbackServerContext* context,
@@ -111,7 +132,8 @@ void LogRpcError(ServerCore& core, std::string_view method, const grpc::Callback
 }
 
 grpc::ServerUnaryReactor* RunUnary(ServerCore& core, grpc::CallbackServerContext* context, std::string_view method,
-                                   absl::AnyInvocable<absl::Status() &&> work, TryInline try_inline) {
+                                   absl::AnyInvocable<absl::Status() &&> work, TryInline try_inline,
+                                   Admission admission) {
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
   if (!Authorized(core, context)) {
     const absl::Status status =
@@ -127,9 +149,16 @@ grpc::ServerUnaryReactor* RunUnary(ServerCore& core, grpc::CallbackServerContext
       return reactor;
     }
   }
+  if (!core.ReserveQueueBytes(admission.bytes)) {
+    const absl::Status status = QueueBytesStatus(core, admission.bytes);
+    LogRpcError(core, method, context, status);
+    reactor->Finish(ToGrpc(status));
+    return reactor;
+  }
   core.in_flight.fetch_add(1);
-  const bool queued =
-      core.pool.TrySubmit([&core, context, reactor, method = std::string(method), work = std::move(work)]() mutable {
+  const bool queued = core.PoolFor(admission.lane).TrySubmit(
+      [&core, context, reactor, bytes = admission.bytes, method = std::string(method), work = std::move(work)]() mutable {
+        core.ReleaseQueueBytes(bytes);
         absl::Status status;
         if (context->IsCancelled()) {
           status = absl::CancelledError("cancelled before it ran");
@@ -142,8 +171,9 @@ grpc::ServerUnaryReactor* RunUnary(ServerCore& core, grpc::CallbackServerContext
         reactor->Finish(ToGrpc(status));
       });
   if (!queued) {
+    core.ReleaseQueueBytes(admission.bytes);
     core.in_flight.fetch_sub(1);
-    const absl::Status status = BusyStatus(core);
+    const absl::Status status = BusyStatus(core, admission.lane);
     LogRpcError(core, method, context, status);
     reactor->Finish(ToGrpc(status));
   }

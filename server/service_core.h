@@ -68,13 +68,33 @@ class StreamSet {
   std::vector<Member*> members_;
 };
 
+// Which workers run a call: kHeavy (--workers) for anything that solves, plans, draws or builds
+// a world; kLight (--light-workers) for calls that cannot take long (lists, closes, cheap steps
+// and resets, constant-velocity and social-force Observes), so that they never wait behind a
+// long solve.
+enum class Lane { kHeavy, kLight };
+
+// How a call is admitted: its lane, and the bytes its request holds while it waits (bounded
+// in total by --max-queue-mb).
+struct Admission {
+  Lane lane = Lane::kHeavy;
+  std::int64_t bytes = 0;
+};
+
 struct ServerCore {
   explicit ServerCore(const ServerOptions& options);
+
+  WorkerPool& PoolFor(Lane lane) { return lane == Lane::kLight ? light_pool : pool; }
+  // Counts `bytes` as queued unless that would pass --max-queue-mb (then false).
+  bool ReserveQueueBytes(std::int64_t bytes);
+  void ReleaseQueueBytes(std::int64_t bytes) { queued_bytes.fetch_sub(bytes); }
 
   const ServerOptions options;
   Logger log;
   LineBudget rpc_error_lines{kRpcErrorLinesPerSecond};
-  WorkerPool pool;
+  WorkerPool pool;        // Lane::kHeavy
+  WorkerPool light_pool;  // Lane::kLight
+  std::atomic<std::int64_t> queued_bytes{0};
   StreamSet streams{options.max_streams};
   ConvertLimits limits;
   std::atomic<std::int64_t> in_flight{0};  // calls whose work is queued or running
@@ -97,8 +117,10 @@ bool Authorized(const ServerCore& core, const grpc::CallbackServerContext* conte
 // the per-client quotas (--max-envs-per-peer, --max-sessions-per-peer).
 std::string PeerKey(std::string_view peer);
 
-// RESOURCE_EXHAUSTED: the worker pool's queue is full.
-absl::Status BusyStatus(const ServerCore& core);
+// RESOURCE_EXHAUSTED: the lane's queue is full, or the queued requests' bytes would pass
+// --max-queue-mb.
+absl::Status BusyStatus(const ServerCore& core, Lane lane = Lane::kHeavy);
+absl::Status QueueBytesStatus(const ServerCore& core, std::int64_t bytes);
 
 // One rpc_error log line (rate-limited: see LineBudget).
 void LogRpcError(ServerCore& core, std::string_view method, const grpc::CallbackServerContext* context,
@@ -106,10 +128,16 @@ void LogRpcError(ServerCore& core, std::string_view method, const grpc::Callback
 
 // Unary RPCs: authenticates, then runs `work` on the worker pool and finishes the call with
 // its status (errors are logged). `work` may use the request and response until it returns.
-// `try_inline` (optional): the non-blocking fast path described above.
+// `try_inline` (optional): the non-blocking fast path described above. `admission`: the lane
+// and the request's bytes (Admit() below).
 using TryInline = absl::AnyInvocable<std::optional<absl::Status>()>;
 grpc::ServerUnaryReactor* RunUnary(ServerCore& core, grpc::CallbackServerContext* context, std::string_view method,
-                                   absl::AnyInvocable<absl::Status() &&> work, TryInline try_inline = nullptr);
+                                   absl::AnyInvocable<absl::Status() &&> work, TryInline try_inline = nullptr,
+                                   Admission admission = {});
+
+inline Admission Admit(const google::protobuf::MessageLite& request, Lane lane = Lane::kHeavy) {
+  return Admission{lane, static_cast<std::int64_t>(request.ByteSizeLong())};
+}
 
 // Bidirectional streams of one request → one response, strictly in order: one read
 // outstanding at a time, each request handled on the worker pool, its response written, then
@@ -178,8 +206,14 @@ class StreamReactor final : public grpc::ServerBidiReactor<grpc::ByteBuffer, grp
         return;
       }
     }
+    const std::int64_t bytes = static_cast<std::int64_t>(request_.ByteSizeLong());
+    if (!core_.ReserveQueueBytes(bytes)) {
+      Fail(QueueBytesStatus(core_, bytes));
+      return;
+    }
     core_.in_flight.fetch_add(1);
-    const bool queued = core_.pool.TrySubmit([this, received] {
+    const bool queued = core_.pool.TrySubmit([this, received, bytes] {
+      core_.ReleaseQueueBytes(bytes);
       absl::Status status;
       if (context_->IsCancelled()) {
         status = absl::CancelledError("cancelled before it ran");
@@ -192,6 +226,7 @@ class StreamReactor final : public grpc::ServerBidiReactor<grpc::ByteBuffer, grp
       status.ok() ? Write() : Fail(status);
     });
     if (!queued) {
+      core_.ReleaseQueueBytes(bytes);
       core_.in_flight.fetch_sub(1);
       Fail(BusyStatus(core_));
     }

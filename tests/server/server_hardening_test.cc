@@ -5,6 +5,9 @@
 // grpc-message header as sent) are in clients/python/tests/test_wire.py.
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
+#include <functional>
+#include <mutex>
 #include <thread>
 #include <memory>
 #include <string>
@@ -327,6 +330,100 @@ TEST(ServerLimitsTest, OneClientCannotTakeEveryEnvSlot) {
   auto context = connection->NewContext();
   EXPECT_TRUE(stub->CreateEnv(context.get(), create, &again).ok());  // the closed env's slot is free
   EXPECT_EQ(server->server->stats().env_slots, 2);
+}
+
+// Holds the worker that enters `method` until Open().
+class Gate {
+ public:
+  explicit Gate(std::string method) : method_(std::move(method)) {}
+  std::function<void(std::string_view)> Hook() {
+    return [this](std::string_view method) {
+      if (method != method_) return;
+      std::unique_lock<std::mutex> lock(mutex_);
+      ++entered_;
+      changed_.notify_all();
+      changed_.wait(lock, [this] { return open_; });
+    };
+  }
+  bool WaitEntered() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    return changed_.wait_for(lock, std::chrono::seconds(10), [this] { return entered_ > 0; });
+  }
+  void Open() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    open_ = true;
+    changed_.notify_all();
+  }
+
+ private:
+  const std::string method_;
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  int entered_ = 0;
+  bool open_ = false;
+};
+
+TEST(ServerLanesTest, CheapCallsDoNotWaitBehindABusyHeavyLane) {
+  Gate gate("EnvService/CreateEnv");
+  server::ServerOptions options = testing::TestServerOptions();
+  options.workers = 1;
+  options.before_work_for_testing = gate.Hook();
+  auto server = TestServer::Start(options);
+  auto connection = server->Connect(absl::Seconds(20));
+  auto stub = v1::EnvService::NewStub(connection->channel());
+  std::thread heavy([&] {
+    v1::CreateEnvRequest create;
+    create.set_name("exchange");
+    v1::CreateEnvResponse response;
+    auto context = connection->NewContext();
+    EXPECT_TRUE(stub->CreateEnv(context.get(), create, &response).ok());
+  });
+  ASSERT_TRUE(gate.WaitEntered());  // the only heavy worker is held
+  const auto start = std::chrono::steady_clock::now();
+  v1::ListScenariosResponse scenarios;
+  auto context = connection->NewContext();
+  EXPECT_TRUE(stub->ListScenarios(context.get(), {}, &scenarios).ok());
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));
+  EXPECT_EQ(scenarios.scenarios_size(), 3);
+  gate.Open();
+  heavy.join();
+}
+
+TEST(ServerLanesTest, TheQueuedRequestsBytesAreBounded) {
+  Gate gate("EnvService/CreateEnv");
+  server::ServerOptions options = testing::TestServerOptions();
+  options.workers = 1;
+  options.max_queue_bytes = 300 << 10;
+  options.before_work_for_testing = gate.Hook();
+  auto server = TestServer::Start(options);
+  auto connection = server->Connect(absl::Seconds(20));
+  auto stub = v1::EnvService::NewStub(connection->channel());
+  v1::CreateEnvRequest padded;  // a valid scenario of about 200 KB (a long comment)
+  absl::StatusOr<std::string_view> text = env::BuiltinScenarioText("exchange");
+  ASSERT_TRUE(text.ok());
+  padded.set_scenario_text(std::string(*text) + "\n# " + std::string(200 << 10, 'x') + "\n");
+  std::vector<std::thread> callers;
+  std::atomic<int> ok{0};
+  auto create = [&](const v1::CreateEnvRequest& request) {
+    v1::CreateEnvResponse response;
+    auto context = connection->NewContext();
+    const grpc::Status s = stub->CreateEnv(context.get(), request, &response);
+    if (s.ok()) ok.fetch_add(1);
+    return s;
+  };
+  v1::CreateEnvRequest small;
+  small.set_name("exchange");
+  callers.emplace_back([&] { EXPECT_TRUE(create(small).ok()); });
+  ASSERT_TRUE(gate.WaitEntered());  // the worker is held; what follows waits in the queue
+  callers.emplace_back([&] { EXPECT_TRUE(create(padded).ok()); });
+  ASSERT_TRUE(testing::WaitFor([&] { return server->server->stats().in_flight == 2; }));
+  const grpc::Status refused = create(padded);  // 2 × 200 KB > 300 KB
+  EXPECT_EQ(refused.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_TRUE(absl::StrContains(refused.error_message(), "--max-queue-mb")) << refused.error_message();
+  gate.Open();
+  for (std::thread& t : callers) t.join();
+  EXPECT_EQ(ok.load(), 2);
+  EXPECT_TRUE(create(padded).ok());  // the queue is empty again
 }
 
 TEST(ServerStreamsTest, StreamsBeyondMaxStreamsAreResourceExhausted) {
