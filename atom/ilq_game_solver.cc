@@ -34,6 +34,8 @@ std::string_view SolveStatusName(SolveStatus status) {
       return "max_time";
     case SolveStatus::kNumericalFailure:
       return "numerical_failure";
+    case SolveStatus::kCancelled:
+      return "cancelled";
   }
   return "unknown";
 }
@@ -194,7 +196,7 @@ void IlqGameSolver::Rollout(const Eigen::VectorXd& x0, double eta, Eigen::Matrix
 }
 
 const GameSolution& IlqGameSolver::Solve(const Eigen::VectorXd& x0, const Eigen::VectorXd& theta,
-                                         const Eigen::MatrixXd& initial_controls) {
+                                         const Eigen::MatrixXd& initial_controls, const Interrupt* interrupt) {
   const Clock::time_point start = Clock::now();
   GameSolution& sol = solution_;
   sol.log.clear();
@@ -229,6 +231,12 @@ const GameSolution& IlqGameSolver::Solve(const Eigen::VectorXd& x0, const Eigen:
     if (params_.max_time_s > 0.0 && it > 0 && Seconds(start) > params_.max_time_s) {
       sol.status = SolveStatus::kMaxTime;
       break;
+    }
+    if (interrupt != nullptr) {
+      if (const StopReason stop = interrupt->Check(); stop != StopReason::kNone) {
+        sol.status = stop == StopReason::kCancelled ? SolveStatus::kCancelled : SolveStatus::kMaxTime;
+        break;
+      }
     }
     if (!dynamics_.linear()) Linearize(sol.states, sol.controls);
     Quadraticize(sol.states, sol.controls, theta);
@@ -286,6 +294,10 @@ const GameSolution& IlqGameSolver::Solve(const Eigen::VectorXd& x0, const Eigen:
     sol.controls = best_controls_;
     sol.step_norm = best_kept_step;
     quadraticized_here = false;
+  }
+  if (sol.iterations == 0) {  // interrupted before the first LQ step: no gains, nothing linearised here
+    for (Eigen::MatrixXd& P : strategy_.P) P.setZero();
+    if (!dynamics_.linear()) Linearize(sol.states, sol.controls);
   }
   if (quadraticized_here) {
     sol.residual = Residual(lq_.q, lq_.r);

@@ -32,6 +32,16 @@
 //   g_{i,k} = ∂ℓ^u_i/∂u_{i,k} + B_{i,k}ᵀ λ_{i,k+1};   backward induction through the LQ recursion
 // shows α ≡ 0 ⇔ g ≡ 0, so max|g| is zero exactly at the solver's fixed points.
 //
+// Budgets. `max_iterations` and `max_time_s` (this solve's wall time) are the solver's own; an
+// optional Interrupt (atom/interrupt.h) adds an absolute deadline and a cancellation poll shared
+// by every solve of one call. All are checked between iterations, so a solve ends within one
+// iteration of its budget, with the best iterate. max_time_s is checked from the second
+// iteration on (a solve within its own budget always performs one LQ step) and ends the solve
+// with kMaxTime; the Interrupt before every iteration, the first included: its deadline ends the
+// solve with kMaxTime, its cancellation with kCancelled. Stopped before the first LQ step, the
+// solution is the roll-out of the initial controls, its residual the stationarity residual there
+// without feedback gains (no LQ game has been solved yet).
+//
 // All workspaces are sized in the constructor: Solve() performs no heap allocation.
 #pragma once
 
@@ -45,6 +55,7 @@
 #include "absl/status/statusor.h"
 #include "atom/dynamics.h"
 #include "atom/game_costs.h"
+#include "atom/interrupt.h"
 #include "atom/lq_game.h"
 
 namespace atom {
@@ -57,6 +68,7 @@ enum class SolveStatus : std::uint8_t {
   kMaxIterations = 1,
   kMaxTime = 2,
   kNumericalFailure = 3,
+  kCancelled = 4,  // an Interrupt's cancellation (not its deadline: that is kMaxTime)
 };
 std::string_view SolveStatusName(SolveStatus status);
 
@@ -98,8 +110,9 @@ class IlqGameSolver {
   // Solves from joint state x0 with parameters θ, starting the iteration at the roll-out of
   // `initial_controls` (M×T). Returns a reference to this solver's solution buffer, valid until
   // the next Solve. Invalid sizes or non-finite inputs give kNumericalFailure with a message.
+  // `interrupt` (optional, may be shared with other threads' solves): see "Budgets" above.
   const GameSolution& Solve(const Eigen::VectorXd& x0, const Eigen::VectorXd& theta,
-                            const Eigen::MatrixXd& initial_controls);
+                            const Eigen::MatrixXd& initial_controls, const Interrupt* interrupt = nullptr);
 
   // Joint state and cold-start controls (continue the observed velocities) from observations.
   void JointState(const std::vector<AgentState>& agents, Eigen::VectorXd* x) const;

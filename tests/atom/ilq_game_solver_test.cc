@@ -3,6 +3,8 @@
 #include "atom/ilq_game_solver.h"
 
 #include <atomic>
+#include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <new>
 #include <random>
@@ -277,6 +279,60 @@ TEST(IlqGameSolver, InvalidSpecsAndParamsAreRejected) {
   params.tolerance = 0.0;
   EXPECT_EQ(IlqGameSolver::Create(SpecFor(g, DynamicsKind::kDoubleIntegrator), params).status().code(),
             absl::StatusCode::kInvalidArgument);
+}
+
+}  // namespace
+}  // namespace atom
+
+namespace atom {
+namespace {
+
+// The Interrupt is checked before every iteration: a poll that answers true at its k-th call
+// stops the solve after k − 1 LQ steps with kCancelled; a deadline already past stops it
+// before the first, with kMaxTime and the finite roll-out of the initial controls.
+TEST(IlqGameSolver, InterruptStopsBetweenIterations) {
+  PaperGame g = PaperGames()[1];
+  IlqSolverParams params;
+  params.tolerance = 1e-14;  // never converges within the test's iterations
+  auto solver = IlqGameSolver::Create(SpecFor(g, DynamicsKind::kSingleIntegrator), params).value();
+  Eigen::VectorXd x0;
+  Eigen::MatrixXd u0;
+  solver->JointState(g.agents, &x0);
+  solver->ColdStartControls(g.agents, &u0);
+
+  for (int k : {1, 2, 5}) {
+    int polls = 0;
+    const Interrupt cancel_at_k(Interrupt::Clock::time_point::max(), [&] { return ++polls >= k; });
+    const GameSolution& s = solver->Solve(x0, Theta(g), u0, &cancel_at_k);
+    EXPECT_EQ(s.status, SolveStatus::kCancelled) << k;
+    EXPECT_EQ(s.iterations, k - 1);
+    EXPECT_EQ(polls, k) << "one poll per iteration, none after the first stop";
+    EXPECT_EQ(cancel_at_k.reason(), StopReason::kCancelled);
+    EXPECT_TRUE(s.states.allFinite());
+    EXPECT_TRUE(std::isfinite(s.residual));
+  }
+
+  const Interrupt past(Interrupt::Clock::now() - std::chrono::seconds(1));
+  const GameSolution& late = solver->Solve(x0, Theta(g), u0, &past);
+  EXPECT_EQ(late.status, SolveStatus::kMaxTime);
+  EXPECT_EQ(late.iterations, 0);
+  EXPECT_EQ(SolveStatusName(late.status), "max_time");
+  Eigen::MatrixXd rollout(late.states.rows(), late.states.cols());
+  rollout.col(0) = x0;
+  for (int k = 0; k < solver->horizon(); ++k) solver->dynamics().Step(rollout.col(k), u0.col(k), rollout.col(k + 1));
+  EXPECT_TRUE(late.states.isApprox(rollout));
+  EXPECT_GT(late.residual, 0.0) << "the cold start is no equilibrium";
+
+  // Without a trip the Interrupt changes nothing: the same solution bit for bit.
+  const Interrupt never;
+  IlqSolverParams plain;
+  auto a = IlqGameSolver::Create(SpecFor(g, DynamicsKind::kSingleIntegrator), plain).value();
+  auto b = IlqGameSolver::Create(SpecFor(g, DynamicsKind::kSingleIntegrator), plain).value();
+  const GameSolution& sa = a->Solve(x0, Theta(g), u0);
+  const GameSolution& sb = b->Solve(x0, Theta(g), u0, &never);
+  EXPECT_EQ(sa.status, sb.status);
+  EXPECT_EQ(sa.iterations, sb.iterations);
+  EXPECT_EQ(sa.states, sb.states);
 }
 
 }  // namespace
