@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 
 namespace atom {
 namespace {
@@ -130,26 +131,48 @@ void AtomPredictor::MeasurementOf(const IlqGameSolver& solver, const GameSolutio
   }
 }
 
-absl::Status AtomPredictor::UpdateBelief(const JointObservation& obs, int* unconverged) {
+void AtomPredictor::RestoreBelief() {
+  // Restores a state the filter held before: valid, so this cannot fail.
+  const absl::Status s = filter_->set_state(saved_mean_, saved_covariance_);
+  (void)s;
+}
+
+absl::Status AtomPredictor::UpdateBelief(const JointObservation& obs, const Interrupt& interrupt, int* unconverged,
+                                         int* completed) {
+  saved_mean_ = filter_->mean();
+  saved_covariance_ = filter_->covariance();
   if (params_.reset_covariance_each_step) {
     if (absl::Status s = filter_->set_covariance(P0_); !s.ok()) return s;
   }
   if (absl::Status s = filter_->Predict(Q_); !s.ok()) return s;
   const Eigen::MatrixXd& sigmas = filter_->measurement_points();
   const int count = filter_->num_sigma_points();
-  std::vector<int> failed(count, 0);
+  sigma_state_.assign(count, 0);
   pool_->ParallelFor(count, [&](int j, int worker) {
     // The centre point is the θ the previous prediction was solved with: reuse that solve.
     if (j == 0 && (sigmas.col(0).array() == previous_theta_.array()).all()) {
       sigma_measurements_.col(0) = previous_measurement_;
+      sigma_state_[0] = 1;
       return;
     }
+    if (interrupt.Stopped()) return;  // skipped
     IlqGameSolver& solver = *sigma_solvers_[worker];
-    const GameSolution& s = solver.Solve(previous_state_, sigmas.col(j), previous_controls_);
-    failed[j] = s.converged() ? 0 : 1;
+    const GameSolution& s = solver.Solve(previous_state_, sigmas.col(j), previous_controls_, &interrupt);
+    if (s.status == SolveStatus::kCancelled || (s.status == SolveStatus::kMaxTime && interrupt.reason() != StopReason::kNone)) {
+      return;  // cut short
+    }
+    sigma_state_[j] = s.converged() ? 1 : 2;
     MeasurementOf(solver, s, sigma_measurements_.col(j));
   });
-  for (int f : failed) *unconverged += f;
+  *completed = 0;
+  for (int state : sigma_state_) {
+    *completed += state != 0;
+    *unconverged += state != 1;
+  }
+  if (interrupt.reason() != StopReason::kNone) {
+    RestoreBelief();
+    return absl::OkStatus();
+  }
   for (int i = 0; i < scene_.num_agents(); ++i) {
     z_.segment<2>(2 * i) = obs.agents[i].position;
     z_.segment<2>(2 * scene_.num_agents() + 2 * i) = obs.agents[i].velocity;
@@ -159,14 +182,36 @@ absl::Status AtomPredictor::UpdateBelief(const JointObservation& obs, int* uncon
 }
 
 absl::StatusOr<Prediction> AtomPredictor::Observe(const JointObservation& obs) {
+  const Interrupt never;
+  return ObserveInterruptible(obs, never);
+}
+
+absl::StatusOr<Prediction> AtomPredictor::ObserveInterruptible(const JointObservation& obs, const Interrupt& interrupt) {
   const Clock::time_point start = Clock::now();
   if (absl::Status s = ValidateObservation(scene_, obs); !s.ok()) return s;
   IlqGameSolver& solver = *predictor_solver_;
   int unconverged = 0;
+  int completed = 0;
+  const int sigma_count = filter_->num_sigma_points();
   std::string belief_error;
+  bool updated = false;  // the filter moved: an interrupt of the prediction must undo it
+  auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - start).count(); };
   if (has_previous_ && params_.adapt) {
     // A failed update leaves θ̂ and P as they were (the filter guarantees it) and is reported.
-    if (absl::Status s = UpdateBelief(obs, &unconverged); !s.ok()) belief_error = std::string(s.message());
+    const absl::Status s = UpdateBelief(obs, interrupt, &unconverged, &completed);
+    if (interrupt.reason() == StopReason::kCancelled) {
+      return absl::CancelledError(absl::StrFormat(
+          "atom: cancelled after %.3f s, in the belief update (%d of %d sigma-point solves done); nothing changed",
+          elapsed(), completed, sigma_count));
+    }
+    if (interrupt.reason() == StopReason::kDeadline) {
+      belief_error = absl::StrFormat("the deadline passed with %d of %d sigma-point solves done (abandoned after %.3f s, θ̂ unchanged)",
+                                     completed, sigma_count, elapsed());
+    } else if (!s.ok()) {
+      belief_error = std::string(s.message());
+    } else {
+      updated = true;
+    }
   }
 
   solver.JointState(obs.agents, &x_);
@@ -176,10 +221,17 @@ absl::StatusOr<Prediction> AtomPredictor::Observe(const JointObservation& obs) {
     solver.ColdStartControls(obs.agents, &warm_);
   }
   theta_ = filter_->mean();
-  const GameSolution& s = solver.Solve(x_, theta_, warm_);
+  const GameSolution& s = solver.Solve(x_, theta_, warm_, &interrupt);
+  if (s.status == SolveStatus::kCancelled) {
+    if (updated) RestoreBelief();
+    return absl::CancelledError(absl::StrFormat(
+        "atom: cancelled after %.3f s, in the prediction solve (after %d iterations%s); nothing changed", elapsed(),
+        s.iterations, updated ? ", the belief update done and undone" : ""));
+  }
   if (s.status == SolveStatus::kNumericalFailure && !s.states.allFinite()) {
     return absl::InternalError(absl::StrCat("atom: game solve failed: ", s.message));
   }
+  const bool prediction_cut = s.status == SolveStatus::kMaxTime && interrupt.reason() == StopReason::kDeadline;
 
   Prediction prediction;
   prediction.step = step_++;
@@ -195,7 +247,14 @@ absl::StatusOr<Prediction> AtomPredictor::Observe(const JointObservation& obs) {
   prediction.solver.residual = s.residual;
   prediction.solver.step_norm = s.step_norm;
   prediction.solver.unconverged_sigma_solves = unconverged;
-  prediction.solver.message = belief_error.empty() ? s.message : "belief update skipped: " + belief_error;
+  std::string& message = prediction.solver.message;
+  if (!belief_error.empty()) message = "belief update skipped: " + belief_error;
+  if (prediction_cut) {
+    absl::StrAppend(&message, message.empty() ? "" : "; ", "the deadline stopped the prediction solve after ",
+                    s.iterations, s.iterations == 0 ? " iterations (its warm start returned)"
+                                                    : " iteration(s) (the best iterate returned)");
+  }
+  if (!s.message.empty()) absl::StrAppend(&message, message.empty() ? "" : "; ", s.message);
 
   previous_state_ = x_;
   previous_controls_ = s.controls;

@@ -18,6 +18,18 @@
 // (ukf.h "Bounds") and the posterior mean is projected into the box.
 //
 // game_static is this predictor with adapt = false: θ stays at the prior (the ablation).
+//
+// Interrupts (ObserveInterruptible, atom/interrupt.h). Every game solve of the Observe — the
+// sigma-point solves on all threads, then the prediction — checks the same Interrupt between
+// iterations; sigma-point solves not yet started when it trips are skipped.
+//  - Deadline during the update: the update is abandoned (θ̂ and P stay as before the call: the
+//    filter's predict step is undone) and the prediction is the roll-out of its warm start
+//    (the previous equilibrium shifted by one knot, or constant velocity at a round's start),
+//    0 iterations. Deadline during the prediction: it stops at the next iteration with its best
+//    iterate. Either way status "max_time", and the message says what was cut and how far each
+//    phase got. The Observe answers within the deadline plus about one solver iteration.
+//  - Cancellation: CANCELLED with how far it got; θ̂, P, the previous observation and the step
+//    counter are exactly as before the call.
 #pragma once
 
 #include <memory>
@@ -76,6 +88,7 @@ class AtomPredictor final : public Predictor {
   const SceneSpec& Scene() const override { return scene_; }
   void BeginRound() override;
   absl::StatusOr<Prediction> Observe(const JointObservation& obs) override;
+  absl::StatusOr<Prediction> ObserveInterruptible(const JointObservation& obs, const Interrupt& interrupt) override;
 
   const Eigen::VectorXd& theta() const { return filter_->mean(); }
   const Eigen::MatrixXd& theta_covariance() const { return filter_->covariance(); }
@@ -84,8 +97,10 @@ class AtomPredictor final : public Predictor {
  private:
   AtomPredictor(SceneSpec scene, AtomPredictorParams params);
   absl::Status Initialize();
-  // UKF update from the transition previous_state_ → obs.
-  absl::Status UpdateBelief(const JointObservation& obs, int* unconverged);
+  // UKF update from the transition previous_state_ → obs. If `interrupt` trips, the filter is
+  // restored to its state before the call and OK is returned with *completed < the solves.
+  absl::Status UpdateBelief(const JointObservation& obs, const Interrupt& interrupt, int* unconverged, int* completed);
+  void RestoreBelief();
   void MeasurementOf(const IlqGameSolver& solver, const GameSolution& solution, Eigen::Ref<Eigen::VectorXd> z) const;
 
   SceneSpec scene_;
@@ -103,6 +118,9 @@ class AtomPredictor final : public Predictor {
   Eigen::VectorXd previous_measurement_;  // h(θ̂_{t-1}) of that prediction: the centre sigma point's
   Eigen::VectorXd previous_theta_;        // the θ it was solved with
   Eigen::MatrixXd warm_, sigma_measurements_;
+  Eigen::VectorXd saved_mean_;  // the filter's state before this Observe's update (interrupts undo it)
+  Eigen::MatrixXd saved_covariance_;
+  std::vector<int> sigma_state_;  // per sigma point: 0 skipped or cut, 1 converged, 2 done unconverged
   Eigen::VectorXd x_, z_, theta_;
 };
 

@@ -23,6 +23,11 @@ absl::Status OutOfBounds(const Vec2& v, double limit, const std::string& field, 
 
 }  // namespace
 
+absl::StatusOr<Prediction> Predictor::ObserveInterruptible(const JointObservation& obs, const Interrupt& interrupt) {
+  if (interrupt.Check() == StopReason::kCancelled) return absl::CancelledError("cancelled before the prediction");
+  return Observe(obs);
+}
+
 absl::Status ValidateScene(const SceneSpec& scene) {
   const int n = scene.num_agents();
   if (n < 1 || n > kMaxAgents) {

@@ -17,6 +17,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "atom/interrupt.h"
 #include "atom/types.h"
 
 namespace atom {
@@ -41,7 +42,7 @@ struct JointObservation {
 
 // Summary of the game solve behind a prediction (empty for predictors without one).
 struct SolverSummary {
-  std::string status;  // "converged", "max_iterations", "max_time", "numerical_failure"; "" if none
+  std::string status;  // "converged", "max_iterations", "max_time" (a time budget or the deadline), "numerical_failure"; "" if none
   int iterations = 0;
   double residual = 0.0;             // first-order (Nash stationarity) residual at the returned solution
   double step_norm = 0.0;            // the last LQ step's largest state change: the distance to the fixed point
@@ -71,6 +72,14 @@ class Predictor {
   virtual void BeginRound() = 0;
   // Validates obs (size, finite values) and returns the prediction from it.
   virtual absl::StatusOr<Prediction> Observe(const JointObservation& obs) = 0;
+  // Observe under an Interrupt (atom/interrupt.h), for predictors whose Observe can take long:
+  //  - its deadline passing ends the work within about one solver iteration and still answers a
+  //    prediction, whose SolverSummary says honestly what was cut (status "max_time", the
+  //    message); learning from work that was cut short is skipped, never applied half-done;
+  //  - its cancellation answers CANCELLED (message: how far the work got) and leaves the
+  //    predictor exactly as before the call, so that a retry is safe.
+  // The default (predictors that take microseconds) checks for a cancellation once, then Observe.
+  virtual absl::StatusOr<Prediction> ObserveInterruptible(const JointObservation& obs, const Interrupt& interrupt);
 };
 
 // Validates a scene (sizes agree, finite numbers, dt > 0, horizon in [1, kMaxHorizon], ...).

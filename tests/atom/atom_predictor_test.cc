@@ -189,3 +189,94 @@ TEST(AtomPredictor, RejectsBadInput) {
 
 }  // namespace
 }  // namespace atom
+
+namespace atom {
+namespace {
+
+// A cancelled Observe changes nothing: cancelled in the belief update or in the prediction
+// solve, the predictor then continues exactly like a twin that never saw the cancelled calls.
+TEST(AtomPredictor, CancelledObserveLeavesThePredictorUnchanged) {
+  const SceneSpec scene = TwoWalkers(1.0);
+  auto a = AtomPredictor::Create(scene).value();
+  auto twin = AtomPredictor::Create(scene).value();
+  GameWorld world(scene, a->params(), {{Vec2(0, 0), Vec2(0.6, 0)}, {Vec2(0, 1.0), Vec2(1.0, 0)}});
+  Eigen::VectorXd truth(4);
+  truth << 0.6, 1.5, 1.0, 1.3;
+  for (int t = 0; t < 6; ++t) {
+    const JointObservation obs = world.Observe(t);
+    if (t >= 2) {
+      // How many checks the full Observe makes (the twin's), then cancel `a` at the second
+      // check (a sigma-point solve) and at the last one (the prediction solve's last iteration).
+      int checks = 0;
+      const Interrupt counting(Interrupt::Clock::time_point::max(), [&] { return ++checks, false; });
+      const Prediction expected = twin->ObserveInterruptible(obs, counting).value();
+      ASSERT_GT(checks, 2);
+      for (int trip : {2, checks}) {
+        int polls = 0;
+        const Interrupt cancel(Interrupt::Clock::time_point::max(), [&] { return ++polls >= trip; });
+        const absl::StatusOr<Prediction> cut = a->ObserveInterruptible(obs, cancel);
+        ASSERT_EQ(cut.status().code(), absl::StatusCode::kCancelled) << trip;
+        EXPECT_NE(cut.status().message().find(trip == 2 ? "belief update" : "prediction solve"), std::string::npos)
+            << cut.status();
+      }
+      const Prediction p = a->Observe(obs).value();
+      EXPECT_EQ(p.step, expected.step);
+      EXPECT_EQ(p.theta_mean, expected.theta_mean);
+      EXPECT_EQ(p.theta_cov, expected.theta_cov);
+      for (size_t i = 0; i < p.trajectories.size(); ++i) EXPECT_EQ(p.trajectories[i], expected.trajectories[i]);
+    } else {
+      ASSERT_TRUE(a->Observe(obs).ok());
+      ASSERT_TRUE(twin->Observe(obs).ok());
+    }
+    world.Step(truth);
+  }
+}
+
+// The heavy Observe: 16 agents swapping places across a circle, horizon 200 (each
+// Observe after the first solves 64 sigma-point games, each iteration ≈ 0.15 s on the reference
+// VM). Under a 2 s deadline both the first Observe (a cut prediction) and the second (a cut
+// update) answer a flagged prediction within 2.5 s, and the cut update leaves θ̂ at the prior.
+// (Before the deadline existed, the server's per-solve cap of 2 s / 66 took 13.9 s here.)
+TEST(AtomPredictor, DeadlineBoundsTheObserveOfSixteenAgentsOverHorizonTwoHundred) {
+  SceneSpec scene;
+  std::vector<AgentState> agents;
+  const int n = 16;
+  for (int i = 0; i < n; ++i) {
+    const double angle = 2.0 * M_PI * i / n;
+    const Vec2 p(5.0 * std::cos(angle), 5.0 * std::sin(angle));
+    scene.kinds.push_back(i == 0 ? AgentKind::kRobot : AgentKind::kHuman);
+    scene.goals.push_back(-p);
+    scene.radii.push_back(0.25);
+    agents.push_back({p, -0.8 * p.normalized()});
+  }
+  scene.dt = 0.4;
+  scene.horizon = kMaxHorizon;
+  AtomPredictorParams params;
+  params.threads = 2;
+  auto predictor = AtomPredictor::Create(scene, params).value();
+  const Eigen::VectorXd prior = predictor->theta();
+  for (int t = 0; t < 2; ++t) {
+    const auto start = Interrupt::Clock::now();
+    const Interrupt deadline(start + std::chrono::seconds(2));
+    const absl::StatusOr<Prediction> p = predictor->ObserveInterruptible({0.4 * t, agents}, deadline);
+    const double seconds = std::chrono::duration<double>(Interrupt::Clock::now() - start).count();
+    ASSERT_TRUE(p.ok()) << p.status();
+    EXPECT_LE(seconds, 2.5) << "observe " << t;
+    EXPECT_GE(seconds, 2.0) << "observe " << t << ": the work is longer than the deadline";
+    EXPECT_EQ(deadline.reason(), StopReason::kDeadline);
+    EXPECT_EQ(p->solver.status, "max_time");
+    EXPECT_NE(p->solver.message.find(t == 0 ? "stopped the prediction solve" : "belief update skipped"),
+              std::string::npos)
+        << p->solver.message;
+    EXPECT_EQ(p->step, t);
+    EXPECT_EQ(p->theta_mean, prior);
+    for (const Path2& path : p->trajectories) {
+      ASSERT_EQ(static_cast<int>(path.size()), scene.horizon + 1);
+      for (const Vec2& q : path) ASSERT_TRUE(q.allFinite());
+    }
+    for (AgentState& a : agents) a.position += scene.dt * a.velocity;
+  }
+}
+
+}  // namespace
+}  // namespace atom
