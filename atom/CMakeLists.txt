@@ -17,6 +17,7 @@ add_library(atom
   cv_predictor.cc
   sf_predictor.cc
   planner.cc
+  cost_model.cc
 )
 target_include_directories(atom PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(atom
