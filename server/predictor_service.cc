@@ -34,15 +34,17 @@ grpc::ServerUnaryReactor* PredictorServiceImpl::Observe(grpc::CallbackServerCont
                                                         v1::ObserveResponse* response) {
   const auto received = std::chrono::steady_clock::now();
   return RunUnary(core_, context, "PredictorService/Observe",
-                  [this, request, response, received] { return DoObserve(*request, response, received); });
+                  [this, context, request, response, received] { return DoObserve(*request, response, received, context); });
 }
 
 grpc::ServerBidiReactor<v1::ObserveRequest, v1::ObserveResponse>* PredictorServiceImpl::ObserveStream(
     grpc::CallbackServerContext* context) {
   return new StreamReactor<v1::ObserveRequest, v1::ObserveResponse>(
       core_, context, "PredictorService/ObserveStream",
-      [this](const v1::ObserveRequest& request, v1::ObserveResponse* response,
-             std::chrono::steady_clock::time_point received) { return DoObserve(request, response, received); });
+      [this, context](const v1::ObserveRequest& request, v1::ObserveResponse* response,
+                      std::chrono::steady_clock::time_point received) {
+        return DoObserve(request, response, received, context);
+      });
 }
 
 grpc::ServerUnaryReactor* PredictorServiceImpl::CloseSession(grpc::CallbackServerContext* context,
@@ -80,12 +82,24 @@ absl::Status PredictorServiceImpl::DoCreate(const grpc::CallbackServerContext* c
   absl::StatusOr<PredictorConfig> config = PredictorConfigFromProto(request.config(), *scene, core_.limits);
   if (!config.ok()) return config.status();
   const bool game = request.predictor() == "atom" || request.predictor() == "game_static";
-  if (game && core_.options.max_observe_seconds > 0.0) {
-    // Solves per Observe: the UKF's 2L+1 sigma points (L = 2N) plus the prediction.
-    const int solves = (request.predictor() == "atom" ? 4 * scene->num_agents() + 1 : 0) + 1;
-    const double cap = core_.options.max_observe_seconds / solves;
-    double& budget = config->atom.solver.max_time_s;
-    if (budget == 0.0 || budget > cap) budget = cap;
+  double observe_seconds = 0.0;
+  if (game) {
+    AtomPredictorParams params = config->atom;
+    params.adapt = request.predictor() == "atom";
+    const ObserveCost cost = EstimateAtomObserveCost(*scene, params);
+    const double budget = core_.options.max_observe_seconds;
+    if (budget > 0.0 && cost.least_s > kRefuseFactor * budget) {
+      return absl::ResourceExhaustedError(absl::StrFormat(
+          "scene: %d agents over horizon %d with predictor '%s' (%d sigma-point solves on %d thread(s) + the "
+          "prediction, about %.3g s per solver iteration) need at least %.3g s per Observe even if every game "
+          "solve converged at once, over %g x the server's budget of %g s (--max-observe-seconds): use fewer "
+          "agents, a shorter scene.horizon, more config.atom.threads, or game_static",
+          scene->num_agents(), scene->horizon, request.predictor(), cost.sigma_solves, std::max(1, params.threads),
+          cost.iteration_s, cost.least_s, kRefuseFactor, budget));
+    }
+    observe_seconds = cost.worst_s;
+    // The deadline bounds every Observe: the budget plus about one iteration of each phase.
+    if (budget > 0.0) observe_seconds = std::min(observe_seconds, budget + 2.0 * cost.iteration_s);
   }
   const std::int64_t bytes = EstimateSessionBytes(request.predictor(), *scene, *config);
   if (!Reserve(bytes)) {
@@ -100,6 +114,7 @@ absl::Status PredictorServiceImpl::DoCreate(const grpc::CallbackServerContext* c
     return predictor.status();
   }
   SessionState state{*std::move(predictor), request.predictor(), bytes};
+  state.observe_seconds = observe_seconds;
   absl::StatusOr<Registry<SessionState>::EntryPtr> entry = sessions_.Add(std::move(state), request.client_label());
   if (!entry.ok()) {
     reserved_bytes_.fetch_sub(bytes);
@@ -116,6 +131,7 @@ absl::Status PredictorServiceImpl::DoCreate(const grpc::CallbackServerContext* c
                                      {"agents", static_cast<std::int64_t>(scene->num_agents())},
                                      {"horizon", static_cast<std::int64_t>(scene->horizon)},
                                      {"reserved_mb", bytes / 1e6},
+                                     {"observe_s_estimate", observe_seconds},
                                      {"label", request.client_label()},
                                      {"peer", context->peer()},
                                      {"open_sessions", static_cast<std::int64_t>(sessions_.size())}});
@@ -123,7 +139,9 @@ absl::Status PredictorServiceImpl::DoCreate(const grpc::CallbackServerContext* c
 }
 
 absl::Status PredictorServiceImpl::DoObserve(const v1::ObserveRequest& request, v1::ObserveResponse* response,
-                                             std::chrono::steady_clock::time_point received) {
+                                             std::chrono::steady_clock::time_point received,
+                                             const grpc::CallbackServerContext* context) {
+  const auto start = std::chrono::steady_clock::now();
   if (absl::Status s = CheckFinite(request); !s.ok()) return s;
   absl::StatusOr<Registry<SessionState>::Lease> lease = sessions_.Find(request.session_id());
   if (!lease.ok()) return lease.status();
@@ -131,9 +149,31 @@ absl::Status PredictorServiceImpl::DoObserve(const v1::ObserveRequest& request, 
   SessionState& state = lease->value();
   absl::StatusOr<JointObservation> obs = JointObservationFromProto(request.observation(), state.predictor->Scene());
   if (!obs.ok()) return obs.status();
+  const double budget = core_.options.max_observe_seconds;
+  const Interrupt interrupt(
+      budget > 0.0 ? start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                 std::chrono::duration<double>(budget))
+                   : Interrupt::Clock::time_point::max(),
+      [this, context] { return core_.stopping.load(std::memory_order_relaxed) || context->IsCancelled(); });
+  // BeginRound only forgets the previous observation: harmless to repeat when a cancelled
+  // Observe is retried.
   if (request.begin_round()) state.predictor->BeginRound();
-  absl::StatusOr<Prediction> prediction = state.predictor->Observe(*obs);
-  if (!prediction.ok()) return prediction.status();
+  absl::StatusOr<Prediction> prediction = state.predictor->ObserveInterruptible(*obs, interrupt);
+  if (!prediction.ok()) {
+    if (prediction.status().code() != absl::StatusCode::kCancelled) return prediction.status();
+    if (core_.stopping.load()) {
+      return absl::UnavailableError(absl::StrCat(
+          "server shutting down: the Observe was stopped and the session is unchanged (", prediction.status().message(),
+          ")"));
+    }
+    return absl::CancelledError(absl::StrCat("the call was cancelled (client deadline or disconnect): ",
+                                             prediction.status().message()));
+  }
+  if (interrupt.reason() == StopReason::kDeadline) {
+    std::string& message = prediction->solver.message;
+    message = absl::StrFormat("the Observe's budget of %g s (--max-observe-seconds) ran out%s%s", budget,
+                              message.empty() ? "" : ": ", message);
+  }
   response->set_session_id(request.session_id());
   response->set_step(static_cast<std::uint32_t>(std::max(0, prediction->step)));
   response->set_sequence(state.sequence++);
@@ -141,6 +181,14 @@ absl::Status PredictorServiceImpl::DoObserve(const v1::ObserveRequest& request, 
   state.last_prediction = *std::move(prediction);
   response->set_server_time_s(std::chrono::duration<double>(std::chrono::steady_clock::now() - received).count());
   return absl::OkStatus();
+}
+
+double PredictorServiceImpl::EstimateObserveSeconds(const v1::ObserveRequest& request) {
+  if (request.session_id().empty()) return 0.0;
+  absl::StatusOr<Registry<SessionState>::Lease> lease = sessions_.Find(request.session_id());
+  if (!lease.ok()) return 0.0;
+  // observe_seconds is written before the entry is published and never after: no lock needed.
+  return lease->entry().value.observe_seconds;
 }
 
 absl::StatusOr<PredictorServiceImpl::PredictionSnapshot> PredictorServiceImpl::LastPrediction(

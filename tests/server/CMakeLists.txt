@@ -19,3 +19,7 @@ add_test(NAME deploy_check
           --binaries $<TARGET_FILE:atomd> $<TARGET_FILE:atom-health> $<TARGET_FILE:atom-bench>)
 # Mutation fuzzing of every request type (seeded: the same requests every run).
 atom_add_test(server_fuzz_test server_fuzz_test.cc LIBS atom_server atom_client)
+# Budgets are deadlines: the Observe budget, client deadlines and shutdown reach the solver.
+atom_add_test(server_deadline_test server_deadline_test.cc LIBS atom_server atom_client)
+target_compile_definitions(server_deadline_test PRIVATE ATOMD_PATH="$<TARGET_FILE:atomd>")
+add_dependencies(server_deadline_test atomd)
