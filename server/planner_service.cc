@@ -13,6 +13,14 @@ grpc::ServerUnaryReactor* PlannerServiceImpl::Plan(grpc::CallbackServerContext* 
                   [this, request, response] { return DoPlan(*request, response); });
 }
 
+double PlannerServiceImpl::EstimatePlanWork(const v1::PlanRequest& request) {
+  absl::StatusOr<PlanningProblem> problem = PlanningProblemFromProto(request);
+  if (!problem.ok()) return 0.0;
+  absl::StatusOr<SamplingMpcParams> params = PlannerParamsFromProto(request);
+  if (!params.ok()) return 0.0;
+  return PlanWork(*problem, *params);
+}
+
 absl::Status PlannerServiceImpl::DoPlan(const v1::PlanRequest& request, v1::PlanResponse* response) {
   const auto start = std::chrono::steady_clock::now();
   if (absl::Status s = CheckFinite(request); !s.ok()) return s;

@@ -15,6 +15,12 @@ class PlannerServiceImpl final : public v1::PlannerService::CallbackService {
   grpc::ServerUnaryReactor* Plan(grpc::CallbackServerContext* context, const v1::PlanRequest* request,
                                  v1::PlanResponse* response) override;
 
+  // Scheduling: the plan's work in the units of --max-plan-work (candidates × rollout_steps ×
+  // (1 + humans + obstacle edges)), the number Plan checks against that limit before any work;
+  // 0 if the request does not convert (Plan then fails at once). Converts the request (linear in
+  // its size, no planning): callable on a reactor thread.
+  static double EstimatePlanWork(const v1::PlanRequest& request);
+
  private:
   absl::Status DoPlan(const v1::PlanRequest& request, v1::PlanResponse* response);
 
