@@ -78,7 +78,8 @@ class Predictor {
   //    message); learning from work that was cut short is skipped, never applied half-done;
   //  - its cancellation answers CANCELLED (message: how far the work got) and leaves the
   //    predictor exactly as before the call, so that a retry is safe.
-  // The default (predictors that take microseconds) checks for a cancellation once, then Observe.
+  // The default (predictors that take microseconds, e.g. CV and SF) ignores the Interrupt:
+  // finishing costs less than stopping, and a graceful shutdown lets such calls complete.
   virtual absl::StatusOr<Prediction> ObserveInterruptible(const JointObservation& obs, const Interrupt& interrupt);
 };
 

@@ -18,7 +18,8 @@
 //    client that prefers an error sets its own gRPC deadline.
 //  - its cancellation is the call's (client deadline, disconnect: CANCELLED) or the server's
 //    shutdown (ServerCore::stopping: UNAVAILABLE, "server shutting down", so that the exit
-//    takes one iteration, not the solve). A cancelled Observe leaves the session as before the
+//    takes one iteration, not the solve). Only game predictors (atom, game_static) stop: cv and
+//    sf Observes take microseconds and finish within the grace like every other call. A cancelled Observe leaves the session as before the
 //    call (θ̂, P, previous observation, step, sequence; only a begin_round request has begun its
 //    round, which its retry repeats harmlessly): a retry is safe.
 // Admission. CreateSession computes the session's per-Observe cost (atom/cost_model.h) and
