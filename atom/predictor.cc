@@ -23,6 +23,10 @@ absl::Status OutOfBounds(const Vec2& v, double limit, const std::string& field, 
 
 }  // namespace
 
+absl::StatusOr<Prediction> Predictor::ObserveInterruptible(const JointObservation& obs, const Interrupt& interrupt) {
+  return Observe(obs);  // microseconds: finishing costs less than stopping (a graceful shutdown lets it finish)
+}
+
 absl::Status ValidateScene(const SceneSpec& scene) {
   const int n = scene.num_agents();
   if (n < 1 || n > kMaxAgents) {

@@ -1,7 +1,7 @@
 // libFuzzer target: every request type of EnvService, PredictorService and PlannerService.
 // The first byte selects the request message (kRequestTypes below, modulo their count), the
 // rest is parsed as that serialised message and goes through what the server does with it
-// before any registry lookup: CheckFinite, labels, and the request's conversion/validation
+// before any registry lookup: CheckFieldValues, labels, and the request's conversion/validation
 // functions of server/convert.h. Accepted env requests are then applied to real in-process
 // envs (a CreateEnv's scenario is built, reset and stepped; Reset options and Step actions
 // are applied to a built-in env), accepted Observe/Render inputs are converted against the
@@ -65,7 +65,7 @@ env::Env FreshEnv() {
 
 void Run(RequestType type, const Message& message) {
   const ConvertLimits limits;
-  if (!server::CheckFinite(message).ok()) return;
+  if (!server::CheckFieldValues(message).ok()) return;
   switch (type) {
     case kCreateEnv: {
       const auto& r = static_cast<const v1::CreateEnvRequest&>(message);
@@ -166,7 +166,7 @@ void Run(RequestType type, const Message& message) {
     case kListPredictors:
     case kCloseSession:
     case kNumRequestTypes:
-      return;  // nothing but ids and CheckFinite before the registry
+      return;  // nothing but ids and CheckFieldValues before the registry
   }
 }
 
