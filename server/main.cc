@@ -131,7 +131,7 @@ int main(int argc, char** argv) {
   app.add_option("--max-predictor-threads", options.max_predictor_threads, "largest AtomConfig.threads per session")
       ->capture_default_str()->check(InRange(1, 64));
   app.add_option("--max-observe-seconds", options.max_observe_seconds,
-                 "wall-time budget of one Observe's game solves (0: none)")
+                 "deadline of one Observe, all its game solves together (0: none)")
       ->capture_default_str()->check(InRange(0, kMaxSeconds));
   app.add_option("--max-session-memory-mb", session_memory_mb, "estimated memory all predictor sessions may hold")
       ->capture_default_str()->check(InRange(1, kMaxSessionMemoryMb));

@@ -45,8 +45,8 @@ struct ServerOptions {
   std::int64_t max_scenario_bytes = 256 << 10;
   // Largest AtomConfig.threads a session may ask for.
   int max_predictor_threads = 4;
-  // Wall-time budget of one Observe (s): the game solver's per-solve budget is capped at
-  // this divided by the number of game solves per Observe. 0 = no cap.
+  // Deadline of one Observe (s), for all its game solves together, counted from when a worker
+  // starts it: at the deadline it answers the best iterate, flagged "max_time". 0 = none.
   double max_observe_seconds = 60.0;
   // Estimated memory all predictor sessions together may hold (bytes).
   std::int64_t max_session_bytes = std::int64_t{4} << 30;
