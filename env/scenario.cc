@@ -13,7 +13,6 @@ namespace {
 
 // Box2D 2.4's b2_maxTranslation: a body never moves more than this in one b2World::Step.
 constexpr double kBox2dMaxTranslation = 2.0;
-constexpr int kBox2dMaxPolygonVertices = 8;
 constexpr int kMaxSubsteps = 1000;
 constexpr int kMaxBasePoints = 10000;
 constexpr int kMaxWaitSteps = 100000;
@@ -227,12 +226,15 @@ std::optional<FieldError> FindScenarioError(const ScenarioSpec& spec) {
                                       " in x and y (is the bounds field missing?)"));
   }
 
+  if (spec.walls.size() > static_cast<size_t>(kMaxWalls)) {
+    return Err("walls", absl::StrCat(spec.walls.size(), " walls; at most ", kMaxWalls, " are supported"));
+  }
   for (int w = 0; w < static_cast<int>(spec.walls.size()); ++w) {
     const std::string f = absl::StrCat("walls[", w, "]");
     if (const auto* poly = std::get_if<Polygon>(&spec.walls[w].shape)) {
       const int n = static_cast<int>(poly->vertices.size());
-      if (n < 3 || n > kBox2dMaxPolygonVertices) {
-        return Err(f + ".polygon", absl::StrCat(n, " vertices; a polygon needs 3..", kBox2dMaxPolygonVertices));
+      if (n < 3 || n > kMaxWallVertices) {
+        return Err(f + ".polygon", absl::StrCat(n, " vertices; a polygon needs 3..", kMaxWallVertices));
       }
       for (const Vec2& v : poly->vertices) {
         if (!Finite(v)) return Err(f + ".polygon", "vertices must be finite");
@@ -300,6 +302,9 @@ std::optional<FieldError> FindScenarioError(const ScenarioSpec& spec) {
   if (humans == 0) return Err("agents", "no human (an agent with kind: AGENT_KIND_HUMAN)");
 
   if (spec.rounds.empty()) return Err("rounds", "the schedule is empty; add at least one round");
+  if (spec.num_rounds() > kMaxRounds) {
+    return Err("rounds", absl::StrCat(spec.num_rounds(), " rounds; at most ", kMaxRounds, " are supported"));
+  }
   for (int r = 0; r < spec.num_rounds(); ++r) {
     const RoundSpec& round = spec.rounds[r];
     const std::string f = absl::StrCat("rounds[", r, "]");
@@ -338,6 +343,10 @@ std::optional<FieldError> FindScenarioError(const ScenarioSpec& spec) {
   if (!Finite(spec.reward.collision)) return Err("reward.collision", "must be finite");
   if (!Finite(spec.reward.goal)) return Err("reward.goal", "must be finite");
   if (auto e = CheckNonNegative("robot_safety.human_stop_distance", spec.robot_safety.human_stop_distance)) return e;
+  if (spec.robot_safety.keep_out.size() > static_cast<size_t>(kMaxKeepOutBoxes)) {
+    return Err("robot_safety.keep_out", absl::StrCat(spec.robot_safety.keep_out.size(), " boxes; at most ",
+                                                     kMaxKeepOutBoxes, " are supported"));
+  }
   for (size_t k = 0; k < spec.robot_safety.keep_out.size(); ++k) {
     if (auto e = CheckBox(absl::StrCat("robot_safety.keep_out[", k, "]"), spec.robot_safety.keep_out[k])) return e;
   }

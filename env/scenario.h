@@ -54,6 +54,15 @@ struct BeliefPrior {
 
 inline constexpr double kBoundsSlabThickness = 1.0;  // m
 
+// Size limits of a scenario (besides atom::kMaxAgents agents). The loader checks them on the
+// raw message, before converting anything, so refusing an oversized scenario costs time and
+// memory proportional to its size in bytes only; FindScenarioError checks them again.
+inline constexpr int kMaxWalls = 1000;
+inline constexpr int kMaxRounds = 1000;
+inline constexpr int kMaxKeepOutBoxes = 1000;
+// Vertices of a polygon wall (Box2D's b2_maxPolygonVertices), checked by FindScenarioError.
+inline constexpr int kMaxWallVertices = 8;
+
 struct AgentSpec {
   std::string name;
   AgentKind kind = AgentKind::kHuman;
@@ -172,11 +181,12 @@ struct FieldError {
 };
 
 // The first problem found in the spec, or nullopt if it is valid. Checks: names, dt,
-// substeps vs Box2D's per-step translation limit, bounds, walls (finite, convex CCW, ≤ 8
-// vertices, non-degenerate), agents (exactly one robot, unique names, radius > 0, robot
-// max_speed > 0, no negative speeds, starts/goals inside the bounds and not overlapping a wall,
-// starts not overlapping each other), rounds (at least one, one behaviour per human, valid
-// parameters, a bounded step limit), reward and safety values.
+// substeps vs Box2D's per-step translation limit, bounds, walls (≤ kMaxWalls; finite, convex
+// CCW, ≤ kMaxWallVertices vertices, non-degenerate), agents (≤ kMaxAgents, exactly one robot,
+// unique names, radius > 0, robot max_speed > 0, no negative speeds, starts/goals inside the
+// bounds and not overlapping a wall, starts not overlapping each other), rounds (1..kMaxRounds,
+// one behaviour per human, valid parameters, a bounded step limit), reward and safety values
+// (≤ kMaxKeepOutBoxes keep-out boxes).
 std::optional<FieldError> FindScenarioError(const ScenarioSpec& spec);
 // The same as a Status: InvalidArgument("<source>: <field>: <reason>").
 absl::Status ValidateScenario(const ScenarioSpec& spec);

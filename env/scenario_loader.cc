@@ -86,7 +86,29 @@ std::string LocateField(const TextFormat::ParseInfoTree* root, std::string_view 
 Vec2 ToVec2(const pb::Vec2& v) { return Vec2(v.x(), v.y()); }
 Box ToBox(const pb::Box& b) { return Box{ToVec2(b.min()), ToVec2(b.max())}; }
 
-// Conversion problems the plain validator cannot see (they vanish in the conversion).
+// The size limits of scenario.h (and kMaxAgents) on the raw message, before any conversion:
+// the conversion expands the schedule round × agent and the validator compares agents
+// pairwise, so both must only ever see bounded counts. Same messages as FindScenarioError.
+// (Everything else the conversion and the validator do is linear in the message's size.)
+std::optional<FieldError> CheckSizes(const pb::Scenario& p) {
+  if (p.agents_size() > kMaxAgents) {
+    return FieldError{"agents", absl::StrCat(p.agents_size(), " agents; at most ", kMaxAgents, " are supported")};
+  }
+  if (p.rounds_size() > kMaxRounds) {
+    return FieldError{"rounds", absl::StrCat(p.rounds_size(), " rounds; at most ", kMaxRounds, " are supported")};
+  }
+  if (p.walls_size() > kMaxWalls) {
+    return FieldError{"walls", absl::StrCat(p.walls_size(), " walls; at most ", kMaxWalls, " are supported")};
+  }
+  if (p.robot_safety().keep_out_size() > kMaxKeepOutBoxes) {
+    return FieldError{"robot_safety.keep_out", absl::StrCat(p.robot_safety().keep_out_size(), " boxes; at most ",
+                                                            kMaxKeepOutBoxes, " are supported")};
+  }
+  return std::nullopt;
+}
+
+// Conversion problems the plain validator cannot see (they vanish in the conversion). The
+// conversion stops at the first one (Convert's result is then incomplete and unused).
 class Converter {
  public:
   std::optional<FieldError> error;
@@ -211,12 +233,13 @@ class Converter {
           out.shape = Segment{};
           break;
       }
+      if (error) return s;
       s.walls.push_back(std::move(out));
     }
     for (int i = 0; i < p.agents_size(); ++i) {
       const pb::Agent& a = p.agents(i);
       const std::string f = absl::StrCat("agents[", i, "]");
-      for (int j = 0; j < i; ++j) {
+      for (int j = 0; j < i && !error; ++j) {
         // Before rounds resolve names: a duplicate would make them ambiguous.
         if (!a.name().empty() && p.agents(j).name() == a.name()) {
           Fail(f + ".name", absl::StrCat("duplicate agent name '", a.name(), "'"));
@@ -238,6 +261,7 @@ class Converter {
       out.max_speed = a.max_speed();
       out.initial_velocity = ToVec2(a.initial_velocity());
       if (a.has_belief_prior()) out.belief_prior = BeliefPrior{a.belief_prior().v_max(), a.belief_prior().preferred_distance()};
+      if (error) return s;
       s.agents.push_back(std::move(out));
     }
     for (int r = 0; r < p.rounds_size(); ++r) {
@@ -266,6 +290,7 @@ class Converter {
         } else {
           entry_of[agent] = k;
         }
+        if (error) return s;
       }
       for (int i = 0; i < p.agents_size(); ++i) {
         if (p.agents(i).kind() != pb::AGENT_KIND_HUMAN) continue;
@@ -275,10 +300,8 @@ class Converter {
                                                 : p.agents(i).default_behavior();
         const std::string hf = k >= 0 ? absl::StrCat(f, ".humans[", k, "]") : absl::StrCat("agents[", i, "].default_behavior");
         std::optional<BehaviorModel> model = Model(merged, hf);
-        if (!model) {
-          Fail(hf, "no behaviour model (set scripted_path, doorway or social_force)");
-          continue;
-        }
+        if (!model) Fail(hf, "no behaviour model (set scripted_path, doorway or social_force)");
+        if (error) return s;
         HumanBehaviorSpec h;
         h.agent = i;
         h.model = std::move(*model);
@@ -302,18 +325,35 @@ class Converter {
   }
 };
 
-absl::StatusOr<ScenarioSpec> ConvertAndValidate(const pb::Scenario& proto, std::string_view source,
-                                                const TextFormat::ParseInfoTree* tree) {
+// The first problem of the message (nullopt: *spec is the valid scenario).
+std::optional<FieldError> ConvertAndValidate(const pb::Scenario& proto, std::string_view source, ScenarioSpec* spec) {
+  if (std::optional<FieldError> error = CheckSizes(proto)) return error;
   Converter converter;
-  ScenarioSpec spec = converter.Convert(proto);
-  spec.source = std::string(source);
-  std::optional<FieldError> error = converter.error;
-  if (!error) error = FindScenarioError(spec);
-  if (!error) return spec;
-  const std::string where = LocateField(tree, error->field);
+  *spec = converter.Convert(proto);
+  spec->source = std::string(source);
+  if (converter.error) return converter.error;
+  return FindScenarioError(*spec);
+}
+
+absl::Status FieldErrorStatus(std::string_view source, const FieldError& error, const TextFormat::ParseInfoTree* tree) {
+  const std::string where = LocateField(tree, error.field);
   std::string prefix = where.empty() ? absl::StrCat(Sv(source), ": ") : absl::StrCat(Sv(source), ":", where, ": ");
-  if (!error->field.empty()) absl::StrAppend(&prefix, error->field, ": ");
-  return absl::InvalidArgumentError(absl::StrCat(prefix, error->reason));
+  if (!error.field.empty()) absl::StrAppend(&prefix, error.field, ": ");
+  return absl::InvalidArgumentError(absl::StrCat(prefix, error.reason));
+}
+
+// Parses text into *proto, recording the fields' positions into *tree if it is not null.
+absl::Status ParseText(const std::string& text, std::string_view source, pb::Scenario* proto,
+                       TextFormat::ParseInfoTree* tree) {
+  TextFormat::Parser parser;
+  FirstErrorCollector errors;
+  parser.RecordErrorsTo(&errors);
+  if (tree != nullptr) parser.WriteLocationsTo(tree);
+  if (!parser.ParseFromString(text, proto)) {
+    if (errors.has_error()) return absl::InvalidArgumentError(errors.Format(source));
+    return absl::InvalidArgumentError(absl::StrCat(Sv(source), ": cannot parse the text-format scenario"));
+  }
+  return absl::OkStatus();
 }
 
 }  // namespace
@@ -339,22 +379,29 @@ absl::StatusOr<std::string_view> BuiltinScenarioText(std::string_view name) {
                                           absl::StrJoin(BuiltinScenarioNames(), ", "), ")"));
 }
 
-absl::StatusOr<ScenarioSpec> ParseScenarioText(std::string_view text, std::string_view source) {
+absl::StatusOr<ScenarioSpec> ParseScenarioText(std::string_view text_view, std::string_view source) {
+  const std::string text(text_view);
   pb::Scenario proto;
-  TextFormat::Parser parser;
-  FirstErrorCollector errors;
+  // Recording positions costs two to three times the parse itself, so the text is parsed
+  // without them; only a semantic error parses it again, with them, to name its line and
+  // column. A size-limit error is reported without a position: the text is as large as the
+  // limits allow, and refusing it must stay cheap.
+  if (absl::Status s = ParseText(text, source, &proto, nullptr); !s.ok()) return s;
+  if (std::optional<FieldError> error = CheckSizes(proto)) return FieldErrorStatus(source, *error, nullptr);
+  ScenarioSpec spec;
+  const std::optional<FieldError> error = ConvertAndValidate(proto, source, &spec);
+  if (!error) return spec;
+  pb::Scenario again;
   TextFormat::ParseInfoTree tree;
-  parser.RecordErrorsTo(&errors);
-  parser.WriteLocationsTo(&tree);
-  if (!parser.ParseFromString(std::string(text), &proto)) {
-    if (errors.has_error()) return absl::InvalidArgumentError(errors.Format(source));
-    return absl::InvalidArgumentError(absl::StrCat(Sv(source), ": cannot parse the text-format scenario"));
-  }
-  return ConvertAndValidate(proto, source, &tree);
+  if (!ParseText(text, source, &again, &tree).ok()) return FieldErrorStatus(source, *error, nullptr);
+  return FieldErrorStatus(source, *error, &tree);
 }
 
 absl::StatusOr<ScenarioSpec> ScenarioFromProto(const pb::Scenario& proto, std::string_view source) {
-  return ConvertAndValidate(proto, source, nullptr);
+  ScenarioSpec spec;
+  const std::optional<FieldError> error = ConvertAndValidate(proto, source, &spec);
+  if (error) return FieldErrorStatus(source, *error, nullptr);
+  return spec;
 }
 
 absl::StatusOr<ScenarioSpec> LoadScenarioFile(const std::string& path) {

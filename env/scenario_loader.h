@@ -9,7 +9,11 @@
 //   "<source>:<line>:<column>: <field path>: <reason>"   semantic errors, located at the field
 //                                                        (or its closest enclosing field that
 //                                                        appears in the text)
-// with 1-based line and column; <source> is the file path or "builtin:<name>".
+// with 1-based line and column; <source> is the file path or "builtin:<name>". Size limits
+// (atom::kMaxAgents and the limits of env/scenario.h) are checked on the parsed message before
+// anything is converted, so refusing an oversized scenario costs time and memory linear in its
+// size; their errors carry no position ("<source>: agents: 17 agents; at most 16 are
+// supported"), and the conversion stops at the first error it finds.
 #pragma once
 
 #include <string>

@@ -1,5 +1,6 @@
 # tests for env/
 atom_add_test(scenario_test scenario_test.cc LIBS atom_env)
+atom_add_test(scenario_limits_test scenario_limits_test.cc LIBS atom_env)
 atom_add_test(scripted_path_test scripted_path_test.cc LIBS atom_env)
 atom_add_test(env_test env_test.cc LIBS atom_env)
 atom_add_test(doorway_test doorway_test.cc LIBS atom_env)
