@@ -312,8 +312,16 @@ absl::StatusOr<StepResult> Env::Step(absl::Span<const double> action) {
   Vec2 command(action[0], action[1]);
   const double vmax = sc.robot_max_speed();
   const double speed = command.norm();
-  info.action_clipped = speed > vmax * (1.0 + 1e-12);
-  if (info.action_clipped) command *= vmax / speed;
+  if (std::isfinite(speed)) {
+    info.action_clipped = speed > vmax * (1.0 + 1e-12);
+    if (info.action_clipped) command *= vmax / speed;
+  } else {
+    // |action| ≳ 1.3e154: the squares overflow (and vmax/inf would stop the robot). Scale by
+    // the larger component first, which keeps the direction; the speed is far over the cap.
+    command /= std::max(std::abs(command.x()), std::abs(command.y()));
+    command *= vmax / command.norm();
+    info.action_clipped = true;
+  }
   const RobotSafetySpec& safety = sc.robot_safety;
   if (safety.human_stop_distance > 0.0 || !safety.keep_out.empty()) {
     const Vec2 next = s.agents[robot].position + command * dt;

@@ -34,7 +34,8 @@
 //   [0] round index   [1] step k   [2] time k·dt
 //   [3 + 8i + 0..7]  agent i: px, py, vx, vy, gx, gy, radius, kind (0 robot, 1 human)
 // Bounds: see EnvSpec::observation_low/high (±inf where nothing bounds a value).
-// Action: 2 doubles (vx, vy) in m/s, finite; clipped to the disc of radius max_speed.
+// Action: 2 doubles (vx, vy) in m/s, finite; clipped to the disc of radius max_speed, keeping
+// its direction (for any finite action: one whose norm overflows is scaled down first).
 //
 // Rounds. The round index persists across resets. Reset() without options starts the next
 // round (the first Reset starts round 0; after the last round it wraps to round 0 and

@@ -1,0 +1,96 @@
+// Contract details of the Env found by an independent client (issue 12): huge actions are
+// clipped to the disc (not stopped), the action bounds sent as float never exceed the speed
+// cap, the minimum distance is measured at the resolution collisions are, and the spec
+// carries the reward weights and collision_terminates.
+#include <cfloat>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "absl/strings/str_cat.h"
+#include "env/env.h"
+#include "env/scenario_loader.h"
+
+namespace atom::env {
+namespace {
+
+Env MakeFromText(const std::string& text) {
+  absl::StatusOr<ScenarioSpec> spec = ParseScenarioText(text, "test");
+  EXPECT_TRUE(spec.ok()) << spec.status();
+  absl::StatusOr<Env> env = Env::Create(*std::move(spec));
+  EXPECT_TRUE(env.ok()) << env.status();
+  return *std::move(env);
+}
+
+TEST(EnvContractTest, HugeActionsAreClippedToTheDiscKeepingTheirDirection) {
+  for (const std::string& name : BuiltinScenarioNames()) {
+    absl::StatusOr<Env> env = MakeEnv(name);
+    ASSERT_TRUE(env.ok()) << env.status();
+    const double vmax = env->Spec().robot_max_speed;
+    const struct {
+      double x, y;
+    } actions[] = {{1e308, 1e308},   {-1e308, -1e308}, {1e308, -1e308}, {-1e308, 1e308}, {1e200, 1e200},
+                   {1e200, -3e199},  {1e155, 1e155},   {1e154, 0.0},    {0.0, -1e308},   {DBL_MAX, DBL_MAX},
+                   {-DBL_MAX, 1.0},  {DBL_MAX, 1e-300}, {3e153, 4e153}, {1e-300, 1e308}};
+    for (const auto& a : actions) {
+      SCOPED_TRACE(absl::StrCat(name, ": action (", a.x, ", ", a.y, ")"));
+      ASSERT_TRUE(env->Reset(0).ok());
+      absl::StatusOr<StepResult> s = env->Step(Vec2(a.x, a.y));
+      ASSERT_TRUE(s.ok()) << s.status();
+      const Vec2 command = s->info->command;
+      EXPECT_TRUE(s->info->action_clipped);
+      if (s->info->safety_stop) continue;  // doorway's safety layer may hold the robot
+      EXPECT_NEAR(command.norm(), vmax, 1e-12 * vmax);
+      // The direction: the command is a positive multiple of the action.
+      const double scale = std::max(std::abs(a.x), std::abs(a.y));
+      const Vec2 direction = Vec2(a.x / scale, a.y / scale).normalized();
+      EXPECT_NEAR(command.x(), vmax * direction.x(), 1e-12);
+      EXPECT_NEAR(command.y(), vmax * direction.y(), 1e-12);
+    }
+  }
+}
+
+TEST(EnvContractTest, OrdinaryClippingIsUnchanged) {
+  absl::StatusOr<Env> env = MakeEnv("exchange");
+  ASSERT_TRUE(env.ok());
+  ASSERT_TRUE(env->Reset(0).ok());
+  absl::StatusOr<StepResult> s = env->Step(Vec2(-3, 4));
+  ASSERT_TRUE(s.ok());
+  const Vec2 action(-3, 4);
+  EXPECT_EQ(s->info->command, Vec2(action * (1.0 / action.norm())));  // bit for bit: vmax = 1
+  // At the cap (and below it) nothing is clipped.
+  s = env->Step(Vec2(-0.6, 0.8));
+  ASSERT_TRUE(s.ok());
+  EXPECT_FALSE(s->info->action_clipped);
+  EXPECT_EQ(s->info->command, Vec2(-0.6, 0.8));
+}
+
+TEST(EnvContractTest, NonFiniteActionsAreStillRefused) {
+  absl::StatusOr<Env> env = MakeEnv("exchange");
+  ASSERT_TRUE(env.ok());
+  ASSERT_TRUE(env->Reset(0).ok());
+  const double inf = std::numeric_limits<double>::infinity();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (const Vec2& a : {Vec2(inf, 0), Vec2(0, -inf), Vec2(nan, 1), Vec2(inf, inf)}) {
+    EXPECT_EQ(env->Step(a).status().code(), absl::StatusCode::kInvalidArgument);
+  }
+}
+
+// Every built-in scenario's action box lies inside the speed cap, and is the largest float
+
+// box that does (the bound is the float next to the cap, toward zero).
+
+// The observation bounds round to nearest like the observations themselves, so every
+
+// observation of an episode lies in its box.
+
+// The human crosses the standing robot's path between two knots: no knot is closer than the
+
+// collision distance, yet the substeps see the collision, and min_robot_distance with them.
+
+}  // namespace
+}  // namespace atom::env
