@@ -19,6 +19,15 @@ namespace {
 constexpr float kInfF = std::numeric_limits<float>::infinity();
 constexpr std::uint64_t kDefaultSeed = 0;
 
+// The float nearest to x that does not exceed it in magnitude. static_cast rounds to nearest,
+// which can round away from zero (0.6 → 0.6000000238): a bound sent as float must not promise
+// more than the double it stands for.
+float TowardZero(double x) {
+  float f = static_cast<float>(x);
+  if (std::abs(static_cast<double>(f)) > std::abs(x)) f = std::nextafter(f, 0.0f);
+  return f;
+}
+
 EnvSpec MakeEnvSpec(const ScenarioSpec& s) {
   EnvSpec spec;
   spec.scenario = s.name;
@@ -70,7 +79,10 @@ EnvSpec MakeEnvSpec(const ScenarioSpec& s) {
     lo[o + 7] = 0.0f;
     hi[o + 7] = 1.0f;
   }
-  const float v = static_cast<float>(s.robot_max_speed());
+  // Every action in the box is within the speed cap per axis: |high| <= robot_max_speed.
+  // (The observation bounds above round to nearest, as the observation's values do, so that
+  // every observation lies in its box.)
+  const float v = TowardZero(s.robot_max_speed());
   spec.action_low = {-v, -v};
   spec.action_high = {v, v};
   return spec;

@@ -86,7 +86,8 @@ struct EnvSpec {
   int observation_size = 0;  // kObsHeaderSize + kObsPerAgent·N
   std::vector<float> observation_low, observation_high;
   int action_size = kActionSize;
-  std::vector<float> action_low, action_high;  // ±robot max speed
+  // ±robot max speed, rounded toward zero to float: -robot_max_speed <= low, high <= robot_max_speed.
+  std::vector<float> action_low, action_high;
   double robot_max_speed = 0.0;
   double goal_tolerance = 0.3;
   double collision_distance = 0.5;

@@ -84,9 +84,58 @@ TEST(EnvContractTest, NonFiniteActionsAreStillRefused) {
 
 // box that does (the bound is the float next to the cap, toward zero).
 
+TEST(EnvContractTest, ActionBoundsNeverExceedTheSpeedCap) {
+  for (const std::string& name : BuiltinScenarioNames()) {
+    SCOPED_TRACE(name);
+    absl::StatusOr<Env> env = MakeEnv(name);
+    ASSERT_TRUE(env.ok());
+    const EnvSpec& spec = env->Spec();
+    ASSERT_EQ(spec.action_low.size(), 2u);
+    ASSERT_EQ(spec.action_high.size(), 2u);
+    for (int i = 0; i < 2; ++i) {
+      const float high = spec.action_high[i];
+      const float low = spec.action_low[i];
+      EXPECT_LE(static_cast<double>(high), spec.robot_max_speed);
+      EXPECT_GE(static_cast<double>(low), -spec.robot_max_speed);
+      EXPECT_EQ(low, -high);
+      EXPECT_GT(static_cast<double>(std::nextafter(high, INFINITY)), spec.robot_max_speed);
+    }
+  }
+  // Doorway's 0.6 is not a float: the nearest float (0.6000000238) would exceed it.
+  absl::StatusOr<Env> doorway = MakeEnv("doorway");
+  ASSERT_TRUE(doorway.ok());
+  EXPECT_GT(static_cast<double>(0.6f), 0.6);
+  EXPECT_EQ(doorway->Spec().action_high[0], std::nextafter(0.6f, 0.0f));
+}
+
 // The observation bounds round to nearest like the observations themselves, so every
 
 // observation of an episode lies in its box.
+
+TEST(EnvContractTest, ObservationsLieInTheObservationBox) {
+  for (const std::string& name : BuiltinScenarioNames()) {
+    SCOPED_TRACE(name);
+    absl::StatusOr<Env> env = MakeEnv(name);
+    ASSERT_TRUE(env.ok());
+    const EnvSpec& spec = env->Spec();
+    for (int round = 0; round < spec.num_rounds; ++round) {
+      absl::StatusOr<ResetResult> r = env->Reset(0, {.round = round});
+      ASSERT_TRUE(r.ok());
+      const Observation* obs = r->observation;
+      for (int k = 0;; ++k) {
+        for (int i = 0; i < spec.observation_size; ++i) {
+          ASSERT_LE(spec.observation_low[i], obs->flat[i]) << "round " << round << " step " << k << " entry " << i;
+          ASSERT_LE(obs->flat[i], spec.observation_high[i]) << "round " << round << " step " << k << " entry " << i;
+        }
+        if (env->episode_over()) break;
+        const AgentObservation& robot = obs->agents[spec.robot];
+        absl::StatusOr<StepResult> s = env->Step(Vec2((robot.goal - robot.position) * 10.0));
+        ASSERT_TRUE(s.ok());
+        obs = s->observation;
+      }
+    }
+  }
+}
 
 // The human crosses the standing robot's path between two knots: no knot is closer than the
 
