@@ -140,6 +140,7 @@ Env::Env(EnvSpec spec, ScenarioSpec scenario)
   s.info.humans.resize(n);
   // Enough for every pair colliding in every substep; no allocation in Step.
   s.info.collisions.reserve(static_cast<size_t>(n) * n * scenario_.physics_substeps + 1);
+  s.info.min_robot_distance.assign(n, std::numeric_limits<double>::infinity());
 }
 
 Env::Env(Env&&) noexcept = default;
@@ -321,6 +322,7 @@ absl::StatusOr<StepResult> Env::Step(absl::Span<const double> action) {
   info.safety_stop = false;
 
   // Command: clip to the speed cap, then the optional safety layer.
+  std::fill(info.min_robot_distance.begin(), info.min_robot_distance.end(), std::numeric_limits<double>::infinity());
   Vec2 command(action[0], action[1]);
   const double vmax = sc.robot_max_speed();
   const double speed = command.norm();
@@ -380,6 +382,7 @@ absl::StatusOr<StepResult> Env::Step(absl::Span<const double> action) {
   const double t0 = s.step * dt;
   for (int sub = 0; sub < substeps; ++sub) {
     s.world.SetVelocity(robot, command);
+  s.world.ClearContactDistances();
     const double remaining = (substeps - sub) * h;
     for (int i = 0; i < n; ++i) {
       if (s.modes[i] == PhysicsWorld::BodyMode::kKinematic) {
@@ -426,6 +429,11 @@ absl::StatusOr<StepResult> Env::Step(absl::Span<const double> action) {
         was = now;
       }
     }
+        if (i == robot || j == robot) {
+          // The substep's end, and any contact Box2D solved during it (at a time of impact).
+          double& closest = info.min_robot_distance[i == robot ? j : i];
+          closest = std::min({closest, d, s.world.ContactDistance(i, j)});
+        }
     info.robot_wall_contact = info.robot_wall_contact || s.world.TouchingWall(robot);
   }
 
@@ -442,6 +450,12 @@ absl::StatusOr<StepResult> Env::Step(absl::Span<const double> action) {
   }
   ++s.step;
   s.round_collisions += info.robot_human_collisions;
+  for (int i = 0; i < n; ++i) {
+    // Knot k+1 too: scripted humans sit on their double-precision point, not Box2D's float one.
+    if (i == robot) continue;
+    double& closest = info.min_robot_distance[i];
+    closest = std::min(closest, (s.agents[i].position - s.agents[robot].position).norm());
+  }
   FillObservation(sc, s.round, s.step, s.agents, &s.obs);
 
   const Vec2& goal = sc.agents[robot].goal;

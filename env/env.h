@@ -29,6 +29,9 @@
 // their centre distance is < collision_distance, checked after every substep. An event is
 // recorded when the pair enters that state (with the control step, the substep's time, the
 // two agents and their distance); it is counted again only after the pair has separated.
+// StepInfo::min_robot_distance reports the robot's closest approach at the same resolution
+// (including the distance at which Box2D solved a contact), so a step with a robot–human
+// collision event has a distance below collision_distance or at most the circles' radii.
 //
 // Observation as a flat float vector (a Gymnasium Box), N agents in scenario order:
 //   [0] round index   [1] step k   [2] time k·dt
@@ -137,6 +140,11 @@ struct StepInfo {
   int round_collisions = 0;                // robot–human events so far in the round
   double goal_distance = 0.0;              // robot to its goal at k+1
   bool reached_goal = false;
+  // Per agent: the smallest robot–agent centre distance during the step, at the resolution
+  // collisions are detected at: every physics substep's end, every contact Box2D solved
+  // between them (continuous collision: at the time of impact), and knot k+1 (+inf for the
+  // robot). The round's minimum is the smallest of these and the distance at knot 0.
+  std::vector<double> min_robot_distance;
   bool step_limit = false;    // max_steps reached
   bool scripts_done = false;  // every scripted human finished
   std::vector<HumanStatus> humans;  // per agent (robot entry unused)

@@ -2,6 +2,9 @@
 
 #include <box2d/box2d.h>
 
+#include <cmath>
+#include <limits>
+
 namespace atom::env {
 namespace {
 
@@ -21,6 +24,19 @@ class PhysicsWorld::Listener : public b2ContactListener {
   explicit Listener(PhysicsWorld* world) : world_(world) {}
   void BeginContact(b2Contact* contact) override { Update(contact, +1); }
   void EndContact(b2Contact* contact) override { Update(contact, -1); }
+  // Called for every touching contact Box2D is about to solve, with the bodies where Box2D
+  // has them at that moment: in a continuous-collision (TOI) sub-step that is the time of
+  // impact, between two Steps' end positions.
+  void PreSolve(b2Contact* contact, const b2Manifold*) override {
+    const int a = AgentOf(contact->GetFixtureA());
+    const int b = AgentOf(contact->GetFixtureB());
+    if (a < 0 || b < 0) return;
+    const b2Vec2 d = contact->GetFixtureA()->GetBody()->GetPosition() - contact->GetFixtureB()->GetBody()->GetPosition();
+    const double distance = std::hypot(static_cast<double>(d.x), static_cast<double>(d.y));
+    const int n = world_->num_agents_;
+    double& closest = world_->contact_distances_[std::min(a, b) * n + std::max(a, b)];
+    closest = std::min(closest, distance);
+  }
 
  private:
   void Update(b2Contact* contact, int delta) {
@@ -62,6 +78,7 @@ PhysicsWorld::PhysicsWorld(const ScenarioSpec& spec) : listener_(std::make_uniqu
   num_agents_ = static_cast<int>(radii_.size());
   pair_contacts_.assign(num_agents_ * num_agents_, 0);
   wall_contacts_.assign(num_agents_, 0);
+  contact_distances_.assign(num_agents_ * num_agents_, std::numeric_limits<double>::infinity());
 }
 
 PhysicsWorld::~PhysicsWorld() = default;
@@ -133,6 +150,10 @@ Vec2 PhysicsWorld::Position(int agent) const {
 Vec2 PhysicsWorld::Velocity(int agent) const {
   const b2Vec2& v = bodies_[agent]->GetLinearVelocity();
   return Vec2(v.x, v.y);
+}
+
+void PhysicsWorld::ClearContactDistances() {
+  std::fill(contact_distances_.begin(), contact_distances_.end(), std::numeric_limits<double>::infinity());
 }
 
 void PhysicsWorld::Step(double h) { world_->Step(static_cast<float>(h), kVelocityIterations, kPositionIterations); }

@@ -12,6 +12,7 @@
 // happened before it (Box2D's broad-phase and contact ordering depend on history).
 #pragma once
 
+#include <algorithm>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -50,6 +51,13 @@ class PhysicsWorld {
   // Box2D reports the circles of agents a and b touching (after the last Step).
   bool Touching(int a, int b) const { return pair_contacts_[a * num_agents_ + b] > 0; }
   bool TouchingWall(int agent) const { return wall_contacts_[agent] > 0; }
+  // The smallest centre distance of agents a and b at which Box2D solved a contact between
+  // them since ClearContactDistances() (+inf if none): with continuous collision this is the
+  // distance at the time of impact, which no Step's end position shows.
+  double ContactDistance(int a, int b) const {
+    return contact_distances_[std::min(a, b) * num_agents_ + std::max(a, b)];
+  }
+  void ClearContactDistances();
   int num_agents() const { return num_agents_; }
 
  private:
@@ -70,6 +78,7 @@ class PhysicsWorld {
   std::vector<b2Body*> bodies_;
   std::vector<int> pair_contacts_;  // N×N, symmetric
   std::vector<int> wall_contacts_;  // N
+  std::vector<double> contact_distances_;  // N×N, entry [min(a,b)·N + max(a,b)]
 };
 
 }  // namespace atom::env

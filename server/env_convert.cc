@@ -224,6 +224,8 @@ void StepInfoToProto(const env::StepInfo& info, v1::StepInfo* proto) {
 absl::StatusOr<env::RenderOptions> RenderOptionsFromProto(const v1::RenderOptions& proto) {
   env::RenderOptions o;
   if (proto.width() < 0 || proto.width() > env::kMaxRenderSide) {
+  proto->mutable_min_robot_distance()->Clear();
+  for (double d : info.min_robot_distance) proto->add_min_robot_distance(d);
     return absl::InvalidArgumentError(absl::StrCat("options.width: ", proto.width(), " px, must be 0 (",
                                                    kDefaultRenderWidth, " px) or in [1, ", env::kMaxRenderSide, "]"));
   }

@@ -1,6 +1,9 @@
 #include "clients/bench/closed_loop.h"
 
+#include <algorithm>
 #include <chrono>
+#include <limits>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 
@@ -57,6 +60,8 @@ absl::StatusOr<RoundResult> RunRound(env::EnvInterface& env, int round, std::uin
   out.record.robot_goal = reset->observation->agents[spec.robot].goal;
   if (predictor != nullptr) predictor->BeginRound();
   policy.BeginRound(spec, *reset->observation);
+  // Per agent: the Env's closest robot approach over the physics substeps (+inf until known).
+  std::vector<double> closest(n, std::numeric_limits<double>::infinity());
 
   for (int k = 0;; ++k) {
     const env::Observation& obs = out.observations.back();
@@ -88,6 +93,10 @@ absl::StatusOr<RoundResult> RunRound(env::EnvInterface& env, int round, std::uin
     out.rewards.push_back(step->reward);
     out.collisions.push_back(step->info->collisions);
     out.env_collisions += step->info->robot_human_collisions;
+    const std::vector<double>& step_closest = step->info->min_robot_distance;
+    for (int i = 0; i < n && i < static_cast<int>(step_closest.size()); ++i) {
+      closest[i] = std::min(closest[i], step_closest[i]);
+    }
     out.terminated = step->terminated;
     out.truncated = step->truncated;
     out.observations.push_back(*step->observation);
@@ -102,6 +111,14 @@ absl::StatusOr<RoundResult> RunRound(env::EnvInterface& env, int round, std::uin
   if (!metrics.ok()) return metrics.status();
   out.metrics = *std::move(metrics);
   out.metrics.collisions = out.env_collisions;
+  // Min distance at the resolution of the collision count: the knots' minimum (knot 0
+  // included) and the Env's substep minimum.
+  out.metrics.min_distance_any = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < n; ++i) {
+    if (i == spec.robot) continue;
+    out.metrics.min_distance[i] = std::min(out.metrics.min_distance[i], closest[i]);
+    out.metrics.min_distance_any = std::min(out.metrics.min_distance_any, out.metrics.min_distance[i]);
+  }
   out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return out;
 }

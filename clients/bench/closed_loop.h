@@ -57,7 +57,9 @@ struct RoundResult {
   bool truncated = false;
   int env_collisions = 0;  // robot–human events recorded by the Env (substep resolution)
   RoundRecord record;      // positions and predictions, for the metrics
-  RoundMetrics metrics;    // metrics.collisions = env_collisions
+  // metrics.collisions = env_collisions; metrics.min_distance* also over the Env's physics
+  // substeps (StepInfo::min_robot_distance), the resolution the collisions are counted at.
+  RoundMetrics metrics;
   double wall_time_s = 0.0;
 };
 

@@ -8,8 +8,9 @@
 //   prediction with ground truth (predictor "none"); belief_ade only for the game predictors
 //   (atom, game_static), whose robot trajectory is the human's belief; distances in m with 6 decimals,
 //   time_to_goal in s with 3 decimals (the round's duration if the goal was not reached;
-//   rounds.jsonl and the table flag it); min_dist is the minimum over humans; collisions
-//   counts the Env's robot–human collision events.
+//   rounds.jsonl and the table flag it); min_dist is the minimum robot–human centre distance
+//   over humans, at the Env's physics-substep resolution (as collisions); collisions counts
+//   the Env's robot–human collision events.
 // episodes.jsonl: one JSON object per knot (step 0 included) with every agent's state and the
 //   prediction made there (every agent's trajectory, knot 0 = now; θ̂ and its σ for the game
 //   predictors; the solver's status). No wall-clock values: the file is reproducible.

@@ -159,6 +159,7 @@ void StepInfoFromProto(const v1::StepInfo& proto, const std::function<std::strin
     s.model = intern(h.model());
     s.waiting = h.waiting();
     s.finished = h.finished();
+  out->min_robot_distance.assign(proto.min_robot_distance().begin(), proto.min_robot_distance().end());
     s.script_index = h.script_index();
   }
 }

@@ -141,5 +141,45 @@ TEST(EnvContractTest, ObservationsLieInTheObservationBox) {
 
 // collision distance, yet the substeps see the collision, and min_robot_distance with them.
 
+constexpr char kCrossing[] = R"pb(name: "crossing"
+dt: 1
+physics_substeps: 8
+bounds { min { x: -10 y: -10 } max { x: 10 y: 10 } }
+agents { name: "h" kind: AGENT_KIND_HUMAN start { x: -5.5 y: 0 } goal { x: 5.5 y: 0 } }
+agents { name: "r" kind: AGENT_KIND_ROBOT start { x: 0 y: 0.45 } goal { x: 0 y: 9 } max_speed: 1 }
+rounds { humans { agent: "h" scripted_path { v: 1 wait_steps: 1 } } }
+)pb";
+
+TEST(EnvContractTest, MinRobotDistanceSeesWhatTheCollisionsSee) {
+  Env env = MakeFromText(kCrossing);
+  ASSERT_TRUE(env.Reset(0).ok());
+  const int robot = env.Spec().robot;
+  const double collision_distance = env.Spec().collision_distance;
+  double knot_min = std::numeric_limits<double>::infinity();
+  double substep_min = std::numeric_limits<double>::infinity();
+  int collisions = 0;
+  while (!env.episode_over()) {
+    absl::StatusOr<StepResult> s = env.Step(Vec2(0, 0));
+    ASSERT_TRUE(s.ok());
+    const StepInfo& info = *s->info;
+    ASSERT_EQ(info.min_robot_distance.size(), 2u);
+    EXPECT_EQ(info.min_robot_distance[robot], std::numeric_limits<double>::infinity());
+    const double knot = (s->observation->agents[0].position - s->observation->agents[robot].position).norm();
+    // Knot k+1 is part of the step's minimum.
+    EXPECT_LE(info.min_robot_distance[0], knot);
+    if (info.robot_human_collisions > 0) {
+      EXPECT_LT(info.min_robot_distance[0], collision_distance);
+      for (const CollisionEvent& e : info.collisions) EXPECT_GE(e.distance, info.min_robot_distance[0]);
+    }
+    knot_min = std::min(knot_min, knot);
+    substep_min = std::min(substep_min, info.min_robot_distance[0]);
+    collisions += info.robot_human_collisions;
+  }
+  EXPECT_EQ(collisions, 1);
+  EXPECT_GE(knot_min, collision_distance);  // what a knots-only minimum reported
+  EXPECT_LT(substep_min, collision_distance);
+  EXPECT_NEAR(substep_min, 0.45, 0.13);  // the passing centre distance, within a substep's travel
+}
+
 }  // namespace
 }  // namespace atom::env

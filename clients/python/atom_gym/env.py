@@ -144,6 +144,9 @@ def _step_info(proto, observation):
         "reached_goal": proto.reached_goal,
         "step_limit": proto.step_limit,
         "scripts_done": proto.scripts_done,
+        # Per agent: the closest robot approach during the step, at physics-substep resolution
+        # (inf for the robot itself).
+        "min_robot_distance": np.array(proto.min_robot_distance, dtype=np.float64),
         "humans": [{"model": h.model, "waiting": h.waiting, "finished": h.finished,
                     "script_index": h.script_index} for h in proto.humans],
     })
