@@ -37,6 +37,8 @@ EnvSpec MakeEnvSpec(const ScenarioSpec& s) {
   spec.robot_max_speed = s.robot_max_speed();
   spec.goal_tolerance = s.goal_tolerance;
   spec.collision_distance = s.collision_distance;
+  spec.collision_terminates = s.collision_terminates;
+  spec.reward = s.reward;
   double max_radius = 0.0;
   for (const AgentSpec& a : s.agents) {
     spec.agents.push_back({a.name, a.kind, a.radius, a.max_speed});
@@ -138,9 +140,9 @@ Env::Env(EnvSpec spec, ScenarioSpec scenario)
   s.obs.agents.resize(n);
   s.obs.flat.assign(spec_.observation_size, 0.0f);
   s.info.humans.resize(n);
+  s.info.min_robot_distance.assign(n, std::numeric_limits<double>::infinity());
   // Enough for every pair colliding in every substep; no allocation in Step.
   s.info.collisions.reserve(static_cast<size_t>(n) * n * scenario_.physics_substeps + 1);
-  s.info.min_robot_distance.assign(n, std::numeric_limits<double>::infinity());
 }
 
 Env::Env(Env&&) noexcept = default;
@@ -320,9 +322,9 @@ absl::StatusOr<StepResult> Env::Step(absl::Span<const double> action) {
   info.robot_human_collisions = 0;
   info.robot_wall_contact = false;
   info.safety_stop = false;
+  std::fill(info.min_robot_distance.begin(), info.min_robot_distance.end(), std::numeric_limits<double>::infinity());
 
   // Command: clip to the speed cap, then the optional safety layer.
-  std::fill(info.min_robot_distance.begin(), info.min_robot_distance.end(), std::numeric_limits<double>::infinity());
   Vec2 command(action[0], action[1]);
   const double vmax = sc.robot_max_speed();
   const double speed = command.norm();
@@ -380,9 +382,9 @@ absl::StatusOr<StepResult> Env::Step(absl::Span<const double> action) {
   }
 
   const double t0 = s.step * dt;
+  s.world.ClearContactDistances();
   for (int sub = 0; sub < substeps; ++sub) {
     s.world.SetVelocity(robot, command);
-  s.world.ClearContactDistances();
     const double remaining = (substeps - sub) * h;
     for (int i = 0; i < n; ++i) {
       if (s.modes[i] == PhysicsWorld::BodyMode::kKinematic) {
@@ -427,13 +429,13 @@ absl::StatusOr<StepResult> Env::Step(absl::Span<const double> action) {
           if (i == robot || j == robot) ++info.robot_human_collisions;
         }
         was = now;
-      }
-    }
         if (i == robot || j == robot) {
           // The substep's end, and any contact Box2D solved during it (at a time of impact).
           double& closest = info.min_robot_distance[i == robot ? j : i];
           closest = std::min({closest, d, s.world.ContactDistance(i, j)});
         }
+      }
+    }
     info.robot_wall_contact = info.robot_wall_contact || s.world.TouchingWall(robot);
   }
 
@@ -448,14 +450,14 @@ absl::StatusOr<StepResult> Env::Step(absl::Span<const double> action) {
     }
     s.agents[i].velocity = (s.agents[i].position - s.previous[i]) / dt;
   }
-  ++s.step;
-  s.round_collisions += info.robot_human_collisions;
   for (int i = 0; i < n; ++i) {
     // Knot k+1 too: scripted humans sit on their double-precision point, not Box2D's float one.
     if (i == robot) continue;
     double& closest = info.min_robot_distance[i];
     closest = std::min(closest, (s.agents[i].position - s.agents[robot].position).norm());
   }
+  ++s.step;
+  s.round_collisions += info.robot_human_collisions;
   FillObservation(sc, s.round, s.step, s.agents, &s.obs);
 
   const Vec2& goal = sc.agents[robot].goal;

@@ -94,6 +94,8 @@ struct EnvSpec {
   double robot_max_speed = 0.0;
   double goal_tolerance = 0.3;
   double collision_distance = 0.5;
+  bool collision_terminates = false;  // a robot–human collision terminates the episode
+  RewardSpec reward;                  // the reward weights (see "Reward of a step" above)
   std::vector<int> max_steps;  // per round, 0 = no fixed cap
 };
 
@@ -138,13 +140,13 @@ struct StepInfo {
   std::vector<CollisionEvent> collisions;  // every pair's events begun this step
   int robot_human_collisions = 0;          // of those, robot–human
   int round_collisions = 0;                // robot–human events so far in the round
-  double goal_distance = 0.0;              // robot to its goal at k+1
-  bool reached_goal = false;
   // Per agent: the smallest robot–agent centre distance during the step, at the resolution
   // collisions are detected at: every physics substep's end, every contact Box2D solved
   // between them (continuous collision: at the time of impact), and knot k+1 (+inf for the
   // robot). The round's minimum is the smallest of these and the distance at knot 0.
   std::vector<double> min_robot_distance;
+  double goal_distance = 0.0;              // robot to its goal at k+1
+  bool reached_goal = false;
   bool step_limit = false;    // max_steps reached
   bool scripts_done = false;  // every scripted human finished
   std::vector<HumanStatus> humans;  // per agent (robot entry unused)

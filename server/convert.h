@@ -103,8 +103,11 @@ absl::StatusOr<std::vector<Path2>> PredictionPathsFromProto(const v1::Prediction
 absl::StatusOr<SceneSpec> SceneFromProto(const v1::Scene& proto, std::string_view field = "scene");
 void SceneToProto(const SceneSpec& scene, v1::Scene* proto);
 // The library defaults with the request's fields applied; InvalidArgument naming the field.
+// With the scene's message, config.atom.priors defaults to its agents' belief_prior fields
+// (when any is set and the config gives no priors).
 absl::StatusOr<PredictorConfig> PredictorConfigFromProto(const v1::PredictorConfig& proto, const SceneSpec& scene,
-                                                         const ConvertLimits& limits);
+                                                         const ConvertLimits& limits,
+                                                         const v1::Scene* scene_proto = nullptr);
 absl::StatusOr<JointObservation> JointObservationFromProto(const v1::JointObservation& proto, const SceneSpec& scene,
                                                            std::string_view field = "observation");
 void PredictionToProto(const Prediction& prediction, const SceneSpec& scene, v1::Prediction* proto);

@@ -127,9 +127,23 @@ void EnvSpecToProto(const env::EnvSpec& spec, const env::ScenarioSpec& scenario,
   proto->set_goal_tolerance(spec.goal_tolerance);
   proto->set_collision_distance(spec.collision_distance);
   SceneToProto(env::MakeSceneSpec(scenario, 10), proto->mutable_scene());
+  for (size_t i = 0; i < scenario.agents.size() && i < static_cast<size_t>(proto->scene().agents_size()); ++i) {
+    // The prior a game predictor made from this scene starts from (SceneAgent.belief_prior).
+    if (const auto& prior = scenario.agents[i].belief_prior; prior.has_value()) {
+      v1::BehaviourParams* out = proto->mutable_scene()->mutable_agents(static_cast<int>(i))->mutable_belief_prior();
+      out->set_v_max(prior->v_max);
+      out->set_preferred_distance(prior->preferred_distance);
+    }
+  }
   SetVec2(scenario.bounds.min, proto->mutable_bounds()->mutable_min());
   SetVec2(scenario.bounds.max, proto->mutable_bounds()->mutable_max());
   proto->mutable_bounds()->set_solid(scenario.bounds.solid);
+  v1::RewardWeights* reward = proto->mutable_reward();
+  reward->set_progress(spec.reward.progress);
+  reward->set_time(spec.reward.time);
+  reward->set_collision(spec.reward.collision);
+  reward->set_goal(spec.reward.goal);
+  proto->set_collision_terminates(spec.collision_terminates);
 }
 
 absl::StatusOr<env::ResetOptions> ResetOptionsFromProto(const v1::ResetOptions& proto) {
@@ -210,6 +224,8 @@ void StepInfoToProto(const env::StepInfo& info, v1::StepInfo* proto) {
   proto->set_reached_goal(info.reached_goal);
   proto->set_step_limit(info.step_limit);
   proto->set_scripts_done(info.scripts_done);
+  proto->mutable_min_robot_distance()->Clear();
+  for (double d : info.min_robot_distance) proto->add_min_robot_distance(d);
   auto* humans = proto->mutable_humans();
   humans->Clear();
   for (const env::HumanStatus& h : info.humans) {
@@ -224,8 +240,6 @@ void StepInfoToProto(const env::StepInfo& info, v1::StepInfo* proto) {
 absl::StatusOr<env::RenderOptions> RenderOptionsFromProto(const v1::RenderOptions& proto) {
   env::RenderOptions o;
   if (proto.width() < 0 || proto.width() > env::kMaxRenderSide) {
-  proto->mutable_min_robot_distance()->Clear();
-  for (double d : info.min_robot_distance) proto->add_min_robot_distance(d);
     return absl::InvalidArgumentError(absl::StrCat("options.width: ", proto.width(), " px, must be 0 (",
                                                    kDefaultRenderWidth, " px) or in [1, ", env::kMaxRenderSide, "]"));
   }

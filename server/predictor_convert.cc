@@ -113,8 +113,8 @@ absl::Status ApplySolver(const v1::SolverConfig& p, AtomPredictorParams* out) {
   return absl::OkStatus();
 }
 
-absl::Status ApplyAtom(const v1::AtomConfig& p, const SceneSpec& scene, const ConvertLimits& limits,
-                       AtomPredictorParams* out) {
+absl::Status ApplyAtom(const v1::AtomConfig& p, const SceneSpec& scene, const v1::Scene* scene_proto,
+                       const ConvertLimits& limits, AtomPredictorParams* out) {
   const std::string f = "config.atom";
   switch (p.dynamics()) {
     case v1::DYNAMICS_UNSPECIFIED: break;
@@ -139,6 +139,21 @@ absl::Status ApplyAtom(const v1::AtomConfig& p, const SceneSpec& scene, const Co
       out->priors.push_back(b);
     }
   }
+  // Without explicit priors, the scene's belief priors (SceneAgent.belief_prior; EnvSpec.scene
+  // carries the scenario's), each absent field taking the agent's kind prior.
+  bool scene_priors = false;
+  if (p.priors_size() == 0 && scene_proto != nullptr && scene_proto->agents_size() == scene.num_agents()) {
+    for (const v1::SceneAgent& a : scene_proto->agents()) scene_priors = scene_priors || a.has_belief_prior();
+  }
+  if (scene_priors) {
+    out->priors.clear();
+    for (int i = 0; i < scene.num_agents(); ++i) {
+      BehaviourParams b = scene.kinds[i] == AgentKind::kRobot ? out->robot_prior : out->human_prior;
+      ATOM_RETURN_IF_ERROR(
+          ApplyBehaviour(scene_proto->agents(i).belief_prior(), absl::StrCat("scene.agents[", i, "].belief_prior"), &b));
+      out->priors.push_back(b);
+    }
+  }
   ATOM_RETURN_IF_ERROR(ApplySd(p.prior_sd(), f + ".prior_sd", &out->prior_sd));
   ATOM_RETURN_IF_ERROR(ApplySd(p.process_sd(), f + ".process_sd", &out->process_sd));
   ATOM_RETURN_IF_ERROR(Positive(p.has_position_noise_sd(), p.position_noise_sd(), f + ".position_noise_sd",
@@ -157,7 +172,10 @@ absl::Status ApplyAtom(const v1::AtomConfig& p, const SceneSpec& scene, const Co
            b.preferred_distance <= out->theta_max.preferred_distance;
   };
   for (size_t i = 0; i < out->priors.size(); ++i) {
-    if (!in_box(out->priors[i])) return Bad(absl::StrCat(f, ".priors[", i, "]"), "outside [theta_min, theta_max]");
+    if (!in_box(out->priors[i])) {
+      return Bad(scene_priors ? absl::StrCat("scene.agents[", i, "].belief_prior") : absl::StrCat(f, ".priors[", i, "]"),
+                 "outside [theta_min, theta_max]");
+    }
   }
   if (out->priors.empty()) {
     if (!in_box(out->human_prior)) return Bad(f + ".human_prior", "outside [theta_min, theta_max]");
@@ -249,6 +267,10 @@ absl::StatusOr<SceneSpec> SceneFromProto(const v1::Scene& proto, std::string_vie
     scene.goals.push_back(goal);
     if (!(std::isfinite(a.radius()) && a.radius() >= 0.0)) return Bad(f + ".radius", "must be finite and >= 0");
     scene.radii.push_back(a.radius());
+    if (a.has_belief_prior()) {
+      BehaviourParams unused;
+      ATOM_RETURN_IF_ERROR(ApplyBehaviour(a.belief_prior(), f + ".belief_prior", &unused));
+    }
   }
   if (!any_human) return Bad(field + ".agents", "no human to predict (every agent is a robot)");
   absl::StatusOr<ObstacleMap> obstacles = ObstaclesFromProto(proto.obstacles(), field + ".obstacles");
@@ -279,9 +301,9 @@ void SceneToProto(const SceneSpec& scene, v1::Scene* proto) {
 }
 
 absl::StatusOr<PredictorConfig> PredictorConfigFromProto(const v1::PredictorConfig& proto, const SceneSpec& scene,
-                                                         const ConvertLimits& limits) {
+                                                         const ConvertLimits& limits, const v1::Scene* scene_proto) {
   PredictorConfig config;
-  if (absl::Status s = ApplyAtom(proto.atom(), scene, limits, &config.atom); !s.ok()) return s;
+  if (absl::Status s = ApplyAtom(proto.atom(), scene, scene_proto, limits, &config.atom); !s.ok()) return s;
   if (absl::Status s = ApplySf(proto.sf(), scene, &config.sf); !s.ok()) return s;
   return config;
 }

@@ -77,7 +77,7 @@ absl::Status PredictorServiceImpl::DoCreate(const grpc::CallbackServerContext* c
   if (absl::Status s = sessions_.CheckCapacity(); !s.ok()) return s;
   absl::StatusOr<SceneSpec> scene = SceneFromProto(request.scene());
   if (!scene.ok()) return scene.status();
-  absl::StatusOr<PredictorConfig> config = PredictorConfigFromProto(request.config(), *scene, core_.limits);
+  absl::StatusOr<PredictorConfig> config = PredictorConfigFromProto(request.config(), *scene, core_.limits, &request.scene());
   if (!config.ok()) return config.status();
   const bool game = request.predictor() == "atom" || request.predictor() == "game_static";
   if (game && core_.options.max_observe_seconds > 0.0) {

@@ -96,6 +96,13 @@ env::EnvSpec EnvSpecFromProto(const v1::EnvSpec& proto) {
   spec.robot_max_speed = proto.robot_max_speed();
   spec.goal_tolerance = proto.goal_tolerance();
   spec.collision_distance = proto.collision_distance();
+  spec.collision_terminates = proto.collision_terminates();
+  // Absent weights (a server that does not send them) keep the library defaults.
+  const v1::RewardWeights& w = proto.reward();
+  if (w.has_progress()) spec.reward.progress = w.progress();
+  if (w.has_time()) spec.reward.time = w.time();
+  if (w.has_collision()) spec.reward.collision = w.collision();
+  if (w.has_goal()) spec.reward.goal = w.goal();
   spec.max_steps.assign(proto.max_steps().begin(), proto.max_steps().end());
   return spec;
 }
@@ -152,6 +159,7 @@ void StepInfoFromProto(const v1::StepInfo& proto, const std::function<std::strin
   out->reached_goal = proto.reached_goal();
   out->step_limit = proto.step_limit();
   out->scripts_done = proto.scripts_done();
+  out->min_robot_distance.assign(proto.min_robot_distance().begin(), proto.min_robot_distance().end());
   out->humans.resize(proto.humans_size());
   for (int i = 0; i < proto.humans_size(); ++i) {
     const v1::HumanStatus& h = proto.humans(i);
@@ -159,7 +167,6 @@ void StepInfoFromProto(const v1::StepInfo& proto, const std::function<std::strin
     s.model = intern(h.model());
     s.waiting = h.waiting();
     s.finished = h.finished();
-  out->min_robot_distance.assign(proto.min_robot_distance().begin(), proto.min_robot_distance().end());
     s.script_index = h.script_index();
   }
 }

@@ -81,9 +81,7 @@ TEST(EnvContractTest, NonFiniteActionsAreStillRefused) {
 }
 
 // Every built-in scenario's action box lies inside the speed cap, and is the largest float
-
 // box that does (the bound is the float next to the cap, toward zero).
-
 TEST(EnvContractTest, ActionBoundsNeverExceedTheSpeedCap) {
   for (const std::string& name : BuiltinScenarioNames()) {
     SCOPED_TRACE(name);
@@ -109,9 +107,7 @@ TEST(EnvContractTest, ActionBoundsNeverExceedTheSpeedCap) {
 }
 
 // The observation bounds round to nearest like the observations themselves, so every
-
 // observation of an episode lies in its box.
-
 TEST(EnvContractTest, ObservationsLieInTheObservationBox) {
   for (const std::string& name : BuiltinScenarioNames()) {
     SCOPED_TRACE(name);
@@ -138,9 +134,7 @@ TEST(EnvContractTest, ObservationsLieInTheObservationBox) {
 }
 
 // The human crosses the standing robot's path between two knots: no knot is closer than the
-
 // collision distance, yet the substeps see the collision, and min_robot_distance with them.
-
 constexpr char kCrossing[] = R"pb(name: "crossing"
 dt: 1
 physics_substeps: 8
@@ -179,6 +173,21 @@ TEST(EnvContractTest, MinRobotDistanceSeesWhatTheCollisionsSee) {
   EXPECT_GE(knot_min, collision_distance);  // what a knots-only minimum reported
   EXPECT_LT(substep_min, collision_distance);
   EXPECT_NEAR(substep_min, 0.45, 0.13);  // the passing centre distance, within a substep's travel
+}
+
+TEST(EnvContractTest, SpecCarriesRewardWeightsAndCollisionTerminates) {
+  absl::StatusOr<Env> env = MakeEnv("exchange");
+  ASSERT_TRUE(env.ok());
+  EXPECT_FALSE(env->Spec().collision_terminates);
+  EXPECT_EQ(env->Spec().reward.progress, env->Scenario().reward.progress);
+  EXPECT_EQ(env->Spec().reward.goal, env->Scenario().reward.goal);
+  Env custom = MakeFromText(std::string(kCrossing) +
+                            "collision_terminates: true\nreward { progress: 2 time: 0.5 collision: 7 goal: 3 }\n");
+  EXPECT_TRUE(custom.Spec().collision_terminates);
+  EXPECT_EQ(custom.Spec().reward.progress, 2.0);
+  EXPECT_EQ(custom.Spec().reward.time, 0.5);
+  EXPECT_EQ(custom.Spec().reward.collision, 7.0);
+  EXPECT_EQ(custom.Spec().reward.goal, 3.0);
 }
 
 }  // namespace

@@ -11,6 +11,7 @@ target_compile_definitions(atomd_binary_test PRIVATE
   ATOMD_PATH="$<TARGET_FILE:atomd>" ATOM_HEALTH_PATH="$<TARGET_FILE:atom-health>")
 add_dependencies(atomd_binary_test atomd atom-health)
 atom_add_test(server_convert_test server_convert_test.cc LIBS atom_server atom_client)
+atom_add_test(server_env_spec_test server_env_spec_test.cc LIBS atom_server atom_client)
 atom_add_test(server_vector_test server_vector_test.cc LIBS atom_server atom_client)
 # deploy/: what can be checked without Docker or a cluster (Dockerfile vs ./run, runtime
 # libraries vs ldd, compose and Kubernetes manifests).

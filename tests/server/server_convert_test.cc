@@ -3,12 +3,16 @@
 // (client ToProto → server FromProto gives back exactly the caller's structs).
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "atom/geometry.h"
 #include "clients/cpp/client_convert.h"
+#include "env/scenario_loader.h"
 #include "server/convert.h"
 
 namespace atom {
@@ -165,6 +169,101 @@ TEST(ServerConvertTest, SessionMemoryEstimatesGrowWithTheGame) {
   EXPECT_LT(server::EstimateSessionBytes("atom", small, config), 1 << 20);
   EXPECT_GT(server::EstimateSessionBytes("atom", big, config), 100 << 20);
   EXPECT_LT(server::EstimateSessionBytes("cv", big, config), 8 << 20);
+}
+
+// EnvSpec: server EnvSpecToProto → client EnvSpecFromProto for every built-in scenario and one
+// with non-default rewards: the reward weights, collision_terminates, the float action bounds
+// (never beyond the speed cap) and the scene's belief priors arrive.
+TEST(ServerConvertTest, EnvSpecRoundTripsRewardsTerminationBoundsAndPriors) {
+  std::vector<env::ScenarioSpec> scenarios;
+  for (const std::string& name : env::BuiltinScenarioNames()) scenarios.push_back(*env::LoadScenario(name));
+  env::ScenarioSpec custom = *env::LoadScenario("corridor");
+  custom.collision_terminates = true;
+  custom.reward = {0.5, 0.25, 3.0, 20.0};
+  scenarios.push_back(custom);
+  for (const env::ScenarioSpec& scenario : scenarios) {
+    SCOPED_TRACE(scenario.source);
+    absl::StatusOr<env::Env> env = env::Env::Create(scenario);
+    ASSERT_TRUE(env.ok()) << env.status();
+    v1::EnvSpec proto;
+    server::EnvSpecToProto(env->Spec(), scenario, &proto);
+    EXPECT_EQ(proto.collision_terminates(), scenario.collision_terminates);
+    EXPECT_EQ(proto.reward().progress(), scenario.reward.progress);
+    EXPECT_EQ(proto.reward().time(), scenario.reward.time);
+    EXPECT_EQ(proto.reward().collision(), scenario.reward.collision);
+    EXPECT_EQ(proto.reward().goal(), scenario.reward.goal);
+    for (int i = 0; i < 2; ++i) {
+      EXPECT_LE(proto.action_space().high(i), proto.robot_max_speed());
+      EXPECT_GE(proto.action_space().low(i), -proto.robot_max_speed());
+    }
+    ASSERT_EQ(proto.scene().agents_size(), scenario.num_agents());
+    for (int i = 0; i < scenario.num_agents(); ++i) {
+      const std::optional<env::BeliefPrior>& prior = scenario.agents[i].belief_prior;
+      const v1::SceneAgent& a = proto.scene().agents(i);
+      ASSERT_EQ(a.has_belief_prior(), prior.has_value());
+      if (!prior) continue;
+      EXPECT_EQ(a.belief_prior().v_max(), prior->v_max);
+      EXPECT_EQ(a.belief_prior().preferred_distance(), prior->preferred_distance);
+    }
+    const env::EnvSpec back = client::EnvSpecFromProto(proto);
+    EXPECT_EQ(back.collision_terminates, scenario.collision_terminates);
+    EXPECT_EQ(back.reward.progress, scenario.reward.progress);
+    EXPECT_EQ(back.reward.time, scenario.reward.time);
+    EXPECT_EQ(back.reward.collision, scenario.reward.collision);
+    EXPECT_EQ(back.reward.goal, scenario.reward.goal);
+    EXPECT_EQ(back.action_high, env->Spec().action_high);
+    EXPECT_EQ(back.action_low, env->Spec().action_low);
+  }
+}
+
+// The scene's belief priors become the config's per-agent priors (unless the config has its
+// own); the in-process loop gets the same from the scenario (clients/bench/experiment.cc).
+TEST(ServerConvertTest, ScenePriorsBecomeTheConfigsPriors) {
+  const env::ScenarioSpec scenario = *env::LoadScenario("doorway");
+  absl::StatusOr<env::Env> env = env::Env::Create(scenario);
+  ASSERT_TRUE(env.ok());
+  v1::EnvSpec proto;
+  server::EnvSpecToProto(env->Spec(), scenario, &proto);
+  absl::StatusOr<SceneSpec> scene = server::SceneFromProto(proto.scene());
+  ASSERT_TRUE(scene.ok()) << scene.status();
+  absl::StatusOr<PredictorConfig> config =
+      server::PredictorConfigFromProto(v1::PredictorConfig(), *scene, {}, &proto.scene());
+  ASSERT_TRUE(config.ok()) << config.status();
+  ASSERT_EQ(config->atom.priors.size(), scenario.agents.size());
+  for (size_t i = 0; i < scenario.agents.size(); ++i) {
+    EXPECT_EQ(config->atom.priors[i].v_max, scenario.agents[i].belief_prior->v_max);
+    EXPECT_EQ(config->atom.priors[i].preferred_distance, scenario.agents[i].belief_prior->preferred_distance);
+  }
+  // Without the scene's message (or without any prior in it): the kind priors.
+  EXPECT_TRUE(server::PredictorConfigFromProto(v1::PredictorConfig(), *scene, {})->atom.priors.empty());
+  v1::Scene bare = proto.scene();
+  for (v1::SceneAgent& a : *bare.mutable_agents()) a.clear_belief_prior();
+  EXPECT_TRUE(server::PredictorConfigFromProto(v1::PredictorConfig(), *scene, {}, &bare)->atom.priors.empty());
+  // One agent's prior: the others take their kind prior.
+  bare.mutable_agents(0)->mutable_belief_prior()->set_v_max(0.5);
+  absl::StatusOr<PredictorConfig> one = server::PredictorConfigFromProto(v1::PredictorConfig(), *scene, {}, &bare);
+  ASSERT_TRUE(one.ok());
+  ASSERT_EQ(one->atom.priors.size(), 2u);
+  EXPECT_EQ(one->atom.priors[0].v_max, 0.5);
+  EXPECT_EQ(one->atom.priors[0].preferred_distance, one->atom.human_prior.preferred_distance);
+  EXPECT_EQ(one->atom.priors[1].v_max, one->atom.robot_prior.v_max);
+  // A prior outside the θ box names the scene's field.
+  bare.mutable_agents(0)->mutable_belief_prior()->set_v_max(1e6);
+  EXPECT_EQ(server::PredictorConfigFromProto(v1::PredictorConfig(), *scene, {}, &bare).status().message(),
+            "scene.agents[0].belief_prior: outside [theta_min, theta_max]");
+}
+
+// StepInfo.min_robot_distance travels bit for bit (the robot's +inf included).
+TEST(ServerConvertTest, StepInfoCarriesTheSubstepMinimumDistance) {
+  env::StepInfo info;
+  info.humans.resize(2);
+  info.min_robot_distance = {0.4321, std::numeric_limits<double>::infinity()};
+  v1::StepInfo proto;
+  server::StepInfoToProto(info, &proto);
+  ASSERT_EQ(proto.min_robot_distance_size(), 2);
+  env::StepInfo back;
+  client::StepInfoFromProto(proto, [](const std::string&) { return std::string_view(); }, &back);
+  EXPECT_EQ(back.min_robot_distance, info.min_robot_distance);
 }
 
 }  // namespace
