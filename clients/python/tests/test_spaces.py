@@ -17,9 +17,14 @@ def test_spaces_match_the_spec(address, scenario):
         assert obs_space.shape == (3 + 8 * n,) and obs_space.dtype == np.float32
         assert obs_space.low.dtype == obs_space.high.dtype == np.float32
         assert act_space.shape == (2,) and act_space.dtype == np.float32
-        vmax = np.float32(env.env_spec.robot_max_speed)
+        # The cap as float32 rounded toward zero: every action in the box is within the cap.
+        cap = env.env_spec.robot_max_speed
+        vmax = np.float32(cap)
+        if float(vmax) > cap:
+            vmax = np.nextafter(vmax, np.float32(0))
         np.testing.assert_array_equal(act_space.low, [-vmax, -vmax])
         np.testing.assert_array_equal(act_space.high, [vmax, vmax])
+        assert float(act_space.high.max()) <= cap
         assert act_space.is_bounded()
         assert np.all(obs_space.low <= obs_space.high)
 
