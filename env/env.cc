@@ -19,6 +19,15 @@ namespace {
 constexpr float kInfF = std::numeric_limits<float>::infinity();
 constexpr std::uint64_t kDefaultSeed = 0;
 
+// The float nearest to x that does not exceed it in magnitude. static_cast rounds to nearest,
+// which can round away from zero (0.6 → 0.6000000238): a bound sent as float must not promise
+// more than the double it stands for.
+float TowardZero(double x) {
+  float f = static_cast<float>(x);
+  if (std::abs(static_cast<double>(f)) > std::abs(x)) f = std::nextafter(f, 0.0f);
+  return f;
+}
+
 EnvSpec MakeEnvSpec(const ScenarioSpec& s) {
   EnvSpec spec;
   spec.scenario = s.name;
@@ -28,6 +37,8 @@ EnvSpec MakeEnvSpec(const ScenarioSpec& s) {
   spec.robot_max_speed = s.robot_max_speed();
   spec.goal_tolerance = s.goal_tolerance;
   spec.collision_distance = s.collision_distance;
+  spec.collision_terminates = s.collision_terminates;
+  spec.reward = s.reward;
   double max_radius = 0.0;
   for (const AgentSpec& a : s.agents) {
     spec.agents.push_back({a.name, a.kind, a.radius, a.max_speed});
@@ -70,7 +81,10 @@ EnvSpec MakeEnvSpec(const ScenarioSpec& s) {
     lo[o + 7] = 0.0f;
     hi[o + 7] = 1.0f;
   }
-  const float v = static_cast<float>(s.robot_max_speed());
+  // Every action in the box is within the speed cap per axis: |high| <= robot_max_speed.
+  // (The observation bounds above round to nearest, as the observation's values do, so that
+  // every observation lies in its box.)
+  const float v = TowardZero(s.robot_max_speed());
   spec.action_low = {-v, -v};
   spec.action_high = {v, v};
   return spec;
@@ -126,6 +140,7 @@ Env::Env(EnvSpec spec, ScenarioSpec scenario)
   s.obs.agents.resize(n);
   s.obs.flat.assign(spec_.observation_size, 0.0f);
   s.info.humans.resize(n);
+  s.info.min_robot_distance.assign(n, std::numeric_limits<double>::infinity());
   // Enough for every pair colliding in every substep; no allocation in Step.
   s.info.collisions.reserve(static_cast<size_t>(n) * n * scenario_.physics_substeps + 1);
 }
@@ -307,13 +322,22 @@ absl::StatusOr<StepResult> Env::Step(absl::Span<const double> action) {
   info.robot_human_collisions = 0;
   info.robot_wall_contact = false;
   info.safety_stop = false;
+  std::fill(info.min_robot_distance.begin(), info.min_robot_distance.end(), std::numeric_limits<double>::infinity());
 
   // Command: clip to the speed cap, then the optional safety layer.
   Vec2 command(action[0], action[1]);
   const double vmax = sc.robot_max_speed();
   const double speed = command.norm();
-  info.action_clipped = speed > vmax * (1.0 + 1e-12);
-  if (info.action_clipped) command *= vmax / speed;
+  if (std::isfinite(speed)) {
+    info.action_clipped = speed > vmax * (1.0 + 1e-12);
+    if (info.action_clipped) command *= vmax / speed;
+  } else {
+    // |action| ≳ 1.3e154: the squares overflow (and vmax/inf would stop the robot). Scale by
+    // the larger component first, which keeps the direction; the speed is far over the cap.
+    command /= std::max(std::abs(command.x()), std::abs(command.y()));
+    command *= vmax / command.norm();
+    info.action_clipped = true;
+  }
   const RobotSafetySpec& safety = sc.robot_safety;
   if (safety.human_stop_distance > 0.0 || !safety.keep_out.empty()) {
     const Vec2 next = s.agents[robot].position + command * dt;
@@ -358,6 +382,7 @@ absl::StatusOr<StepResult> Env::Step(absl::Span<const double> action) {
   }
 
   const double t0 = s.step * dt;
+  s.world.ClearContactDistances();
   for (int sub = 0; sub < substeps; ++sub) {
     s.world.SetVelocity(robot, command);
     const double remaining = (substeps - sub) * h;
@@ -404,6 +429,11 @@ absl::StatusOr<StepResult> Env::Step(absl::Span<const double> action) {
           if (i == robot || j == robot) ++info.robot_human_collisions;
         }
         was = now;
+        if (i == robot || j == robot) {
+          // The substep's end, and any contact Box2D solved during it (at a time of impact).
+          double& closest = info.min_robot_distance[i == robot ? j : i];
+          closest = std::min({closest, d, s.world.ContactDistance(i, j)});
+        }
       }
     }
     info.robot_wall_contact = info.robot_wall_contact || s.world.TouchingWall(robot);
@@ -419,6 +449,12 @@ absl::StatusOr<StepResult> Env::Step(absl::Span<const double> action) {
       s.agents[i].position = s.world.Position(i);
     }
     s.agents[i].velocity = (s.agents[i].position - s.previous[i]) / dt;
+  }
+  for (int i = 0; i < n; ++i) {
+    // Knot k+1 too: scripted humans sit on their double-precision point, not Box2D's float one.
+    if (i == robot) continue;
+    double& closest = info.min_robot_distance[i];
+    closest = std::min(closest, (s.agents[i].position - s.agents[robot].position).norm());
   }
   ++s.step;
   s.round_collisions += info.robot_human_collisions;

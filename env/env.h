@@ -29,12 +29,16 @@
 // their centre distance is < collision_distance, checked after every substep. An event is
 // recorded when the pair enters that state (with the control step, the substep's time, the
 // two agents and their distance); it is counted again only after the pair has separated.
+// StepInfo::min_robot_distance reports the robot's closest approach at the same resolution
+// (including the distance at which Box2D solved a contact), so a step with a robot–human
+// collision event has a distance below collision_distance or at most the circles' radii.
 //
 // Observation as a flat float vector (a Gymnasium Box), N agents in scenario order:
 //   [0] round index   [1] step k   [2] time k·dt
 //   [3 + 8i + 0..7]  agent i: px, py, vx, vy, gx, gy, radius, kind (0 robot, 1 human)
 // Bounds: see EnvSpec::observation_low/high (±inf where nothing bounds a value).
-// Action: 2 doubles (vx, vy) in m/s, finite; clipped to the disc of radius max_speed.
+// Action: 2 doubles (vx, vy) in m/s, finite; clipped to the disc of radius max_speed, keeping
+// its direction (for any finite action: one whose norm overflows is scaled down first).
 //
 // Rounds. The round index persists across resets. Reset() without options starts the next
 // round (the first Reset starts round 0; after the last round it wraps to round 0 and
@@ -85,10 +89,13 @@ struct EnvSpec {
   int observation_size = 0;  // kObsHeaderSize + kObsPerAgent·N
   std::vector<float> observation_low, observation_high;
   int action_size = kActionSize;
-  std::vector<float> action_low, action_high;  // ±robot max speed
+  // ±robot max speed, rounded toward zero to float: -robot_max_speed <= low, high <= robot_max_speed.
+  std::vector<float> action_low, action_high;
   double robot_max_speed = 0.0;
   double goal_tolerance = 0.3;
   double collision_distance = 0.5;
+  bool collision_terminates = false;  // a robot–human collision terminates the episode
+  RewardSpec reward;                  // the reward weights (see "Reward of a step" above)
   std::vector<int> max_steps;  // per round, 0 = no fixed cap
 };
 
@@ -133,6 +140,11 @@ struct StepInfo {
   std::vector<CollisionEvent> collisions;  // every pair's events begun this step
   int robot_human_collisions = 0;          // of those, robot–human
   int round_collisions = 0;                // robot–human events so far in the round
+  // Per agent: the smallest robot–agent centre distance during the step, at the resolution
+  // collisions are detected at: every physics substep's end, every contact Box2D solved
+  // between them (continuous collision: at the time of impact), and knot k+1 (+inf for the
+  // robot). The round's minimum is the smallest of these and the distance at knot 0.
+  std::vector<double> min_robot_distance;
   double goal_distance = 0.0;              // robot to its goal at k+1
   bool reached_goal = false;
   bool step_limit = false;    // max_steps reached
