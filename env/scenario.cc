@@ -7,6 +7,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "atom/geometry.h"
+#include "env/scripted_path.h"
 
 namespace atom::env {
 namespace {
@@ -14,6 +15,7 @@ namespace {
 // Box2D 2.4's b2_maxTranslation: a body never moves more than this in one b2World::Step.
 constexpr double kBox2dMaxTranslation = 2.0;
 constexpr int kMaxSubsteps = 1000;
+constexpr double kMinWallEdge = 0.01;  // m
 constexpr int kMaxBasePoints = 10000;
 constexpr int kMaxWaitSteps = 100000;
 constexpr int kMaxStepLimit = 1000000;
@@ -89,12 +91,21 @@ std::optional<FieldError> CheckSubstepSpeed(const ScenarioSpec& spec, const std:
 }
 
 std::optional<FieldError> CheckScriptedPath(const ScenarioSpec& spec, const std::string& field,
-                                            const ScriptedPathParams& p, const std::string& who) {
+                                            const ScriptedPathParams& p, const AgentSpec& agent,
+                                            const std::string& who) {
   if (auto e = CheckPositive(field + ".v", p.v)) return e;
   if (!Finite(p.detour)) return Err(field + ".detour", "must be finite");
   if (auto e = CheckPositive(field + ".sigma", p.sigma)) return e;
   if (p.n_base_points < 2 || p.n_base_points > kMaxBasePoints) {
     return Err(field + ".n_base_points", absl::StrCat(p.n_base_points, " must be in [2, ", kMaxBasePoints, "]"));
+  }
+  if (Finite(agent.start) && Finite(agent.goal)) {
+    const double steps = ScriptedPathLength(agent.start, agent.goal, p) / p.v;
+    if (!(steps <= kMaxScriptedPathSteps)) {
+      return Err(field + ".v", absl::StrCat("the path is ", ScriptedPathLength(agent.start, agent.goal, p),
+                                            " m long: steps of ", p.v, " m make more than ", kMaxScriptedPathSteps,
+                                            " steps (a larger v or a smaller detour)"));
+    }
   }
   if (p.wait_steps < 0 || p.wait_steps > kMaxWaitSteps) {
     return Err(field + ".wait_steps", absl::StrCat(p.wait_steps, " must be in [0, ", kMaxWaitSteps, "]"));
@@ -107,11 +118,11 @@ std::optional<FieldError> CheckBehavior(const ScenarioSpec& spec, const std::str
   const std::string who = absl::StrCat("human '", spec.agents[h.agent].name, "'");
   if (auto e = CheckNonNegative(base + ".noise_std", h.noise_std)) return e;
   if (const auto* p = std::get_if<ScriptedPathParams>(&h.model)) {
-    return CheckScriptedPath(spec, base + ".scripted_path", *p, who);
+    return CheckScriptedPath(spec, base + ".scripted_path", *p, spec.agents[h.agent], who);
   }
   if (const auto* d = std::get_if<DoorwayParams>(&h.model)) {
     const std::string f = base + ".doorway";
-    if (auto e = CheckScriptedPath(spec, f + ".path", d->path, who)) return e;
+    if (auto e = CheckScriptedPath(spec, f + ".path", d->path, spec.agents[h.agent], who)) return e;
     if (auto e = CheckBox(f + ".door", d->door)) return e;
     if (auto e = CheckNonNegative(f + ".wait_distance", d->wait_distance)) return e;
     if (d->max_wait_steps < 0) return Err(f + ".max_wait_steps", "must be >= 0");
@@ -241,6 +252,15 @@ std::optional<FieldError> FindScenarioError(const ScenarioSpec& spec) {
       }
       if (!IsConvexCcw(*poly)) {
         return Err(f + ".polygon", "vertices must form a convex polygon in counter-clockwise order");
+      }
+      // Box2D welds vertices closer than half its linear slop (2.5 mm) and aborts the process
+      // on a hull that collapses: every edge must be longer than that, with a margin.
+      for (int k = 0; k < n; ++k) {
+        const double edge = (poly->vertices[(k + 1) % n] - poly->vertices[k]).norm();
+        if (edge < kMinWallEdge) {
+          return Err(f + ".polygon", absl::StrCat("edge ", k, " is ", edge, " m long; walls need edges of at least ",
+                                                  kMinWallEdge, " m (a box at least that wide and high)"));
+        }
       }
     } else {
       const Segment& s = std::get<Segment>(spec.walls[w].shape);

@@ -24,4 +24,10 @@ struct ScriptedTrajectory {
 
 ScriptedTrajectory GenerateScriptedPath(const Vec2& start, const Vec2& goal, const ScriptedPathParams& params);
 
+// Length of the polyline c_0 … c_{n−1} (m; +inf if it overflows). The re-sampling emits at most
+// length / v + n moving points, which validation bounds by kMaxScriptedPathSteps (a tiny v or a
+// huge detour would otherwise make GenerateScriptedPath run for ever).
+double ScriptedPathLength(const Vec2& start, const Vec2& goal, const ScriptedPathParams& params);
+inline constexpr double kMaxScriptedPathSteps = 100000;
+
 }  // namespace atom::env

@@ -8,6 +8,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "absl/strings/match.h"
+
 #include "atom/geometry.h"
 #include "atom/v1/scenario.pb.h"
 #include "tests/testing/golden.h"
@@ -285,6 +287,24 @@ INSTANTIATE_TEST_SUITE_P(
         Malformed{"MissingBounds", Replace("bounds { min { x: -5 y: -5 } max { x: 5 y: 5 } }", ""),
                   "t.textproto: bounds: min (0, 0) must be < max (0, 0) in x and y (is the bounds field missing?)"}),
     [](const ::testing::TestParamInfo<Malformed>& info) { return info.param.name; });
+
+// Found by fuzzing (tests/fuzz/crashes): both passed validation, then a box 0.44 mm wide made
+// Box2D abort the process at Reset, and a step of 3.4e-137 m made the path generator run for ever.
+TEST(ScenarioTest, WallsTooThinForBox2dAndPathsOfTooManyStepsAreRefused) {
+  absl::StatusOr<ScenarioSpec> thin =
+      ParseScenarioText(Replace("max { x: 2 y: 1 }", "max { x: 1.00044 y: 1 }"), "t.textproto");
+  ASSERT_FALSE(thin.ok());
+  EXPECT_TRUE(absl::StrContains(thin.status().message(), "walls[0].polygon: edge ")) << thin.status();
+  absl::StatusOr<ScenarioSpec> tiny_step = ParseScenarioText(Replace("v: 1 }", "v: 3.4e-137 }"), "t.textproto");
+  ASSERT_FALSE(tiny_step.ok());
+  EXPECT_TRUE(absl::StrContains(tiny_step.status().message(), "scripted_path.v: the path is")) << tiny_step.status();
+  EXPECT_TRUE(absl::StrContains(tiny_step.status().message(), "more than 100000 steps")) << tiny_step.status();
+  absl::StatusOr<ScenarioSpec> huge_detour = ParseScenarioText(Replace("v: 1 }", "v: 1 detour: 1e300 }"), "t.textproto");
+  ASSERT_FALSE(huge_detour.ok());
+  EXPECT_TRUE(absl::StrContains(huge_detour.status().message(), "scripted_path.v: the path is")) << huge_detour.status();
+  // Walls of 1 cm and paths of 100000 steps are still fine.
+  EXPECT_TRUE(ParseScenarioText(Replace("max { x: 2 y: 1 }", "max { x: 1.01 y: 1 }"), "t.textproto").ok());
+}
 
 TEST(ScenarioTest, NeverCrashesOnGarbage) {
   const std::string inputs[] = {"", "\x01\x02\xff", "{{{{", "agents { agents { } }", "rounds: 3",
