@@ -34,6 +34,13 @@ namespace atom::server {
 // Trail points per agent Render draws at most (the most recent ones of the round).
 inline constexpr int kMaxTrailPoints = 512;
 
+// A step applied with an expected_step: what a retry of that very request is answered with.
+struct AppliedStep {
+  std::uint32_t from = 0;  // the expected_step
+  std::vector<double> action;
+  v1::StepResponse response;
+};
+
 class EnvServiceImpl final : public CheckedStreams<v1::EnvService::CallbackService> {
  public:
   // `predictors`: whose sessions Render may draw; must outlive this service.
@@ -90,11 +97,6 @@ class EnvServiceImpl final : public CheckedStreams<v1::EnvService::CallbackServi
     std::string request_id{};  // CreateEnv's, forgotten when the env closes
     std::string peer{};        // PeerKey of the creator, whose slot this env holds
     // The last step applied with an expected_step, replayed to a retry of that very request.
-    struct AppliedStep {
-      std::uint32_t from = 0;
-      std::vector<double> action;
-      v1::StepResponse response;
-    };
     std::optional<AppliedStep> last_step{};
   };
 
