@@ -332,39 +332,8 @@ TEST(ServerLimitsTest, OneClientCannotTakeEveryEnvSlot) {
   EXPECT_EQ(server->server->stats().env_slots, 2);
 }
 
-// Holds the worker that enters `method` until Open().
-class Gate {
- public:
-  explicit Gate(std::string method) : method_(std::move(method)) {}
-  std::function<void(std::string_view)> Hook() {
-    return [this](std::string_view method) {
-      if (method != method_) return;
-      std::unique_lock<std::mutex> lock(mutex_);
-      ++entered_;
-      changed_.notify_all();
-      changed_.wait(lock, [this] { return open_; });
-    };
-  }
-  bool WaitEntered() {
-    std::unique_lock<std::mutex> lock(mutex_);
-    return changed_.wait_for(lock, std::chrono::seconds(10), [this] { return entered_ > 0; });
-  }
-  void Open() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    open_ = true;
-    changed_.notify_all();
-  }
-
- private:
-  const std::string method_;
-  std::mutex mutex_;
-  std::condition_variable changed_;
-  int entered_ = 0;
-  bool open_ = false;
-};
-
 TEST(ServerLanesTest, CheapCallsDoNotWaitBehindABusyHeavyLane) {
-  Gate gate("EnvService/CreateEnv");
+  testing::Gate gate("EnvService/CreateEnv");
   server::ServerOptions options = testing::TestServerOptions();
   options.workers = 1;
   options.before_work_for_testing = gate.Hook();
@@ -378,7 +347,7 @@ TEST(ServerLanesTest, CheapCallsDoNotWaitBehindABusyHeavyLane) {
     auto context = connection->NewContext();
     EXPECT_TRUE(stub->CreateEnv(context.get(), create, &response).ok());
   });
-  ASSERT_TRUE(gate.WaitEntered());  // the only heavy worker is held
+  ASSERT_TRUE(gate.WaitEntered(1));  // the only heavy worker is held
   const auto start = std::chrono::steady_clock::now();
   v1::ListScenariosResponse scenarios;
   auto context = connection->NewContext();
@@ -390,7 +359,7 @@ TEST(ServerLanesTest, CheapCallsDoNotWaitBehindABusyHeavyLane) {
 }
 
 TEST(ServerLanesTest, TheQueuedRequestsBytesAreBounded) {
-  Gate gate("EnvService/CreateEnv");
+  testing::Gate gate("EnvService/CreateEnv");
   server::ServerOptions options = testing::TestServerOptions();
   options.workers = 1;
   options.max_queue_bytes = 300 << 10;
@@ -414,7 +383,7 @@ TEST(ServerLanesTest, TheQueuedRequestsBytesAreBounded) {
   v1::CreateEnvRequest small;
   small.set_name("exchange");
   callers.emplace_back([&] { EXPECT_TRUE(create(small).ok()); });
-  ASSERT_TRUE(gate.WaitEntered());  // the worker is held; what follows waits in the queue
+  ASSERT_TRUE(gate.WaitEntered(1));  // the worker is held; what follows waits in the queue
   callers.emplace_back([&] { EXPECT_TRUE(create(padded).ok()); });
   ASSERT_TRUE(testing::WaitFor([&] { return server->server->stats().in_flight == 2; }));
   const grpc::Status refused = create(padded);  // 2 × 200 KB > 300 KB

@@ -21,38 +21,8 @@
 namespace atom {
 namespace {
 
+using testing::Gate;
 using testing::TestServer;
-
-// Blocks the worker at chosen methods until released (ServerOptions::before_work_for_testing).
-class Gate {
- public:
-  explicit Gate(std::string method) : method_(std::move(method)) {}
-  std::function<void(std::string_view)> Hook() {
-    return [this](std::string_view method) {
-      if (method != method_) return;
-      std::unique_lock<std::mutex> lock(mutex_);
-      ++entered_;
-      changed_.notify_all();
-      changed_.wait(lock, [this] { return open_; });
-    };
-  }
-  bool WaitEntered(int n) {
-    std::unique_lock<std::mutex> lock(mutex_);
-    return changed_.wait_for(lock, std::chrono::seconds(10), [&] { return entered_ >= n; });
-  }
-  void Open() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    open_ = true;
-    changed_.notify_all();
-  }
-
- private:
-  const std::string method_;
-  std::mutex mutex_;
-  std::condition_variable changed_;
-  int entered_ = 0;
-  bool open_ = false;
-};
 
 v1::CreateSessionRequest CvSession() {
   v1::CreateSessionRequest request;
