@@ -421,22 +421,13 @@ void EnvServiceImpl::CloseAll() {
 
 absl::Status EnvServiceImpl::SlotBudget::Take(const std::string& peer, int count) {
   std::lock_guard<std::mutex> lock(mutex_);
-  const std::string more =
-      count == 1 ? "1 more" : absl::StrCat(count, " more (a vector env counts each sub-env)");
   if (used_ + count > max_) {
-    return absl::ResourceExhaustedError(absl::StrCat("too many open envs: ", more,
-                                                     " would exceed the server's limit of ", max_, " (--max-envs; ",
-                                                     used_, " in use): close some, or wait for idle ones to be reclaimed"));
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "too many open envs: ", count == 1 ? "1 more" : absl::StrCat(count, " more (a vector env counts each sub-env)"),
+        " would exceed the server's limit of ", max_, " (--max-envs; ", used_,
+        " in use): close some, or wait for idle ones to be reclaimed"));
   }
-  int& mine = used_by_peer_[peer];
-  if (max_per_peer_ > 0 && mine + count > max_per_peer_) {
-    const int held = mine;
-    if (held == 0) used_by_peer_.erase(peer);
-    return absl::ResourceExhaustedError(absl::StrCat("too many open envs from this client (", peer, "): ", more,
-                                                     " would exceed the per-client limit of ", max_per_peer_,
-                                                     " (--max-envs-per-peer; ", held, " held): close some"));
-  }
-  mine += count;
+  if (absl::Status s = per_peer_.Take(peer, count, "envs"); !s.ok()) return s;
   used_ += count;
   return absl::OkStatus();
 }
@@ -444,9 +435,7 @@ absl::Status EnvServiceImpl::SlotBudget::Take(const std::string& peer, int count
 void EnvServiceImpl::SlotBudget::Give(const std::string& peer, int count) {
   std::lock_guard<std::mutex> lock(mutex_);
   used_ -= count;
-  if (auto it = used_by_peer_.find(peer); it != used_by_peer_.end() && (it->second -= count) <= 0) {
-    used_by_peer_.erase(it);
-  }
+  per_peer_.Give(peer, count);
 }
 
 int EnvServiceImpl::SlotBudget::used() const {

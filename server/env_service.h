@@ -114,7 +114,7 @@ class EnvServiceImpl final : public CheckedStreams<v1::EnvService::CallbackServi
   // client address (PeerKey), so that one client cannot take every slot.
   class SlotBudget {
    public:
-    SlotBudget(int max, int max_per_peer) : max_(max), max_per_peer_(max_per_peer) {}
+    SlotBudget(int max, int max_per_peer) : max_(max), per_peer_(max_per_peer, "--max-envs-per-peer") {}
     // RESOURCE_EXHAUSTED if fewer than count are free in total or for this peer.
     absl::Status Take(const std::string& peer, int count);
     void Give(const std::string& peer, int count);
@@ -122,10 +122,9 @@ class EnvServiceImpl final : public CheckedStreams<v1::EnvService::CallbackServi
 
    private:
     const int max_;
-    const int max_per_peer_;
+    PeerQuota per_peer_;
     mutable std::mutex mutex_;
     int used_ = 0;
-    std::map<std::string, int> used_by_peer_;
   };
 
   absl::Status DoCreateVector(const grpc::CallbackServerContext* context, const v1::CreateVectorEnvRequest& request,

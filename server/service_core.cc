@@ -106,6 +106,26 @@ bool ServerCore::ReserveQueueBytes(std::int64_t bytes) {
   return true;
 }
 
+absl::Status PeerQuota::Take(const std::string& peer, int count, std::string_view what) {
+  if (max_per_peer_ <= 0) return absl::OkStatus();
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = held_.find(peer);
+  const int held = it == held_.end() ? 0 : it->second;
+  if (held + count > max_per_peer_) {
+    return absl::ResourceExhaustedError(absl::StrCat("too many open ", std::string(what), " from this client (", peer, "): ",
+                                                     count, " more would exceed the per-client limit of ",
+                                                     max_per_peer_, " (", flag_, "; ", held, " held): close some"));
+  }
+  held_[peer] = held + count;
+  return absl::OkStatus();
+}
+
+void PeerQuota::Give(const std::string& peer, int count) {
+  if (max_per_peer_ <= 0) return;
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (auto it = held_.find(peer); it != held_.end() && (it->second -= count) <= 0) held_.erase(it);
+}
+
 absl::Status BusyStatus(const ServerCore& core, Lane lane) {
   const WorkerPool& pool = lane == Lane::kLight ? core.light_pool : core.pool;
   return absl::ResourceExhaustedError(absl::StrCat(

@@ -24,6 +24,8 @@
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <map>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -116,6 +118,21 @@ bool Authorized(const ServerCore& core, const grpc::CallbackServerContext* conte
 // The client's address without its port ("ipv4:10.0.0.7:52114" → "ipv4:10.0.0.7"): the key of
 // the per-client quotas (--max-envs-per-peer, --max-sessions-per-peer).
 std::string PeerKey(std::string_view peer);
+
+// Per-client counts of held slots (envs or sessions) against a per-client limit (0 = none).
+class PeerQuota {
+ public:
+  PeerQuota(int max_per_peer, std::string flag) : max_per_peer_(max_per_peer), flag_(std::move(flag)) {}
+  // RESOURCE_EXHAUSTED naming the client and the flag if `count` more would pass the limit.
+  absl::Status Take(const std::string& peer, int count, std::string_view what);
+  void Give(const std::string& peer, int count);
+
+ private:
+  const int max_per_peer_;
+  const std::string flag_;
+  std::mutex mutex_;
+  std::map<std::string, int> held_;
+};
 
 // RESOURCE_EXHAUSTED: the lane's queue is full, or the queued requests' bytes would pass
 // --max-queue-mb.
