@@ -1,5 +1,7 @@
 #include "server/predictor_service.h"
 
+#include "absl/cleanup/cleanup.h"
+
 #include <algorithm>
 #include <utility>
 
@@ -11,7 +13,9 @@
 namespace atom::server {
 
 PredictorServiceImpl::PredictorServiceImpl(ServerCore& core)
-    : core_(core), sessions_("session", "session_id", core.options.max_sessions) {
+    : core_(core),
+      sessions_("session", "session_id", core.options.max_sessions),
+      per_peer_(core.options.max_sessions_per_peer, "--max-sessions-per-peer") {
   InstallCheckedStream(v1::PredictorService::service_full_name(), "ObserveStream",
                        [this](grpc::CallbackServerContext* context) { return OpenObserveStream(context); });
 }
@@ -87,6 +91,24 @@ absl::Status PredictorServiceImpl::DoCreate(const grpc::CallbackServerContext* c
         absl::StrCat("predictor: unknown kind '", shown, "' (available: ", absl::StrJoin(kinds, ", "), ")"));
   }
   if (absl::Status s = sessions_.CheckCapacity(); !s.ok()) return s;
+  std::optional<v1::CreateSessionResponse> replay;
+  if (absl::Status s = create_ids_.Begin(request.request_id(), FingerprintWithoutRequestId(request), &replay);
+      !s.ok()) {
+    return s;
+  }
+  if (replay.has_value()) {  // a retry of a create that succeeded: the same session
+    *response = *std::move(replay);
+    return absl::OkStatus();
+  }
+  bool created = false;
+  absl::Cleanup forget_id = [&] {
+    if (!created) create_ids_.Abandon(request.request_id());
+  };
+  const std::string peer = PeerKey(context->peer());
+  if (absl::Status s = per_peer_.Take(peer, 1, "sessions"); !s.ok()) return s;
+  absl::Cleanup give_back = [&] {
+    if (!created) per_peer_.Give(peer, 1);
+  };
   absl::StatusOr<SceneSpec> scene = SceneFromProto(request.scene());
   if (!scene.ok()) return scene.status();
   absl::StatusOr<PredictorConfig> config = PredictorConfigFromProto(request.config(), *scene, core_.limits, &request.scene());
@@ -125,17 +147,21 @@ absl::Status PredictorServiceImpl::DoCreate(const grpc::CallbackServerContext* c
   }
   SessionState state{*std::move(predictor), request.predictor(), bytes};
   state.observe_seconds = observe_seconds;
+  state.peer = peer;
+  state.request_id = request.request_id();
   absl::StatusOr<Registry<SessionState>::EntryPtr> entry = sessions_.Add(std::move(state), request.client_label());
   if (!entry.ok()) {
     reserved_bytes_.fetch_sub(bytes);
     return entry.status();
   }
+  created = true;
   const int theta_size = game ? 2 * scene->num_agents() : 0;
   response->set_session_id((*entry)->id);
   response->set_predictor(request.predictor());
   response->set_num_agents(static_cast<std::uint32_t>(scene->num_agents()));
   response->set_horizon(static_cast<std::uint32_t>(scene->horizon));
   response->set_theta_size(static_cast<std::uint32_t>(theta_size));
+  create_ids_.Done(request.request_id(), *response);
   core_.log.Info("session_created", {{"session_id", (*entry)->id},
                                      {"predictor", request.predictor()},
                                      {"agents", static_cast<std::int64_t>(scene->num_agents())},
@@ -221,6 +247,8 @@ absl::Status PredictorServiceImpl::DoClose(const v1::CloseSessionRequest& reques
 
 void PredictorServiceImpl::Released(const Entry& entry, std::string_view event, std::string_view reason) {
   reserved_bytes_.fetch_sub(entry.value.bytes);
+  per_peer_.Give(entry.value.peer, 1);
+  create_ids_.Forget(entry.value.request_id);
   core_.log.Info(event, {{"session_id", entry.id},
                          {"reason", std::string(reason)},
                          {"predictor", entry.value.kind},

@@ -39,6 +39,7 @@
 #include "atom/predictor.h"
 #include "atom/v1/predictor.grpc.pb.h"
 #include "server/registry.h"
+#include "server/request_ids.h"
 #include "server/service_core.h"
 
 namespace atom::server {
@@ -96,6 +97,8 @@ class PredictorServiceImpl final : public CheckedStreams<v1::PredictorService::C
     std::uint64_t sequence = 0;
     std::optional<Prediction> last_prediction{};  // of the last successful Observe (Render)
     double observe_seconds = 0.0;  // EstimateObserveSeconds; constant, readable without the lock
+    std::string peer{};            // PeerKey of the creator (--max-sessions-per-peer)
+    std::string request_id{};      // CreateSession's, forgotten when the session closes
   };
   using Entry = Registry<SessionState>::Entry;
 
@@ -110,6 +113,8 @@ class PredictorServiceImpl final : public CheckedStreams<v1::PredictorService::C
   ServerCore& core_;
   Registry<SessionState> sessions_;
   std::atomic<std::int64_t> reserved_bytes_{0};
+  PeerQuota per_peer_;
+  RequestIds<v1::CreateSessionResponse> create_ids_;
 };
 
 }  // namespace atom::server

@@ -20,6 +20,8 @@
 #include "absl/strings/ascii.h"
 #include "absl/strings/match.h"
 #include "atom/v1/env.grpc.pb.h"
+#include "atom/v1/predictor.grpc.pb.h"
+#include "clients/cpp/client_convert.h"
 #include "clients/cpp/env_client.h"
 #include "env/env.h"
 #include "env/scenario_loader.h"
@@ -393,6 +395,41 @@ TEST(ServerLanesTest, TheQueuedRequestsBytesAreBounded) {
   for (std::thread& t : callers) t.join();
   EXPECT_EQ(ok.load(), 2);
   EXPECT_TRUE(create(padded).ok());  // the queue is empty again
+}
+
+TEST(ServerLimitsTest, SessionsHaveAPerClientQuotaAndARetriedCreateGetsTheSameSession) {
+  server::ServerOptions options = testing::TestServerOptions();
+  options.max_sessions_per_peer = 1;
+  auto server = TestServer::Start(options);
+  auto connection = server->Connect(absl::Seconds(20));
+  auto stub = v1::PredictorService::NewStub(connection->channel());
+  v1::CreateSessionRequest create;
+  create.set_predictor("cv");
+  client::SceneToProto(env::MakeEnv("exchange")->MakeScene(10), create.mutable_scene());
+  create.set_request_id("session-retry-1");
+  v1::CreateSessionResponse first, retry, refused;
+  for (v1::CreateSessionResponse* response : {&first, &retry}) {
+    auto context = connection->NewContext();
+    ASSERT_TRUE(stub->CreateSession(context.get(), create, response).ok());
+  }
+  EXPECT_EQ(retry.session_id(), first.session_id());  // no second session: the quota of 1 holds
+  create.set_request_id("session-other");
+  {
+    auto context = connection->NewContext();
+    const grpc::Status s = stub->CreateSession(context.get(), create, &refused);
+    EXPECT_EQ(s.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+    EXPECT_TRUE(absl::StrContains(s.error_message(), "--max-sessions-per-peer")) << s.error_message();
+  }
+  v1::CloseSessionRequest close;
+  close.set_session_id(first.session_id());
+  v1::CloseSessionResponse closed;
+  {
+    auto context = connection->NewContext();
+    ASSERT_TRUE(stub->CloseSession(context.get(), close, &closed).ok());
+  }
+  v1::CreateSessionResponse again;
+  auto context = connection->NewContext();
+  EXPECT_TRUE(stub->CreateSession(context.get(), create, &again).ok());  // the slot is free again
 }
 
 TEST(ServerStreamsTest, StreamsBeyondMaxStreamsAreResourceExhausted) {
