@@ -1,9 +1,11 @@
 #include "server/atom_server.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <mutex>
+#include <thread>
 #include <utility>
 
 #include <google/protobuf/stubs/logging.h>
@@ -20,6 +22,9 @@
 
 namespace atom::server {
 namespace {
+
+// A stream without a request for this long is ended by a shutdown instead of holding it.
+constexpr std::chrono::milliseconds kStreamIdleAtShutdown(1000);
 
 constexpr const char* kServiceNames[] = {"atom.v1.EnvService", "atom.v1.PredictorService", "atom.v1.PlannerService"};
 
@@ -208,12 +213,21 @@ void Server::Shutdown(absl::Duration grace) {
     health->SetServingStatus(false);
     for (const char* name : kServiceNames) health->SetServingStatus(name, false);
   }
-  // Streams waiting for their client's next request end now; busy ones after their response.
-  core_->streams.EndIdle();
+  // While the grace runs, streams without a request for kStreamIdleAtShutdown are ended
+  // (UNAVAILABLE), so that an abandoned stream does not hold the exit; streams in use go on.
+  std::atomic<bool> drained{false};
+  std::thread sweeper([this, &drained] {
+    while (!drained.load()) {
+      core_->streams.EndIdle(kStreamIdleAtShutdown);
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+  });
   // Stops accepting, lets in-flight calls finish until the deadline, then cancels the rest;
   // returns once every reactor is done (their work runs on the still-running pool).
   server_->Shutdown(std::chrono::system_clock::now() + absl::ToChronoNanoseconds(std::max(grace, absl::ZeroDuration())));
   server_->Wait();
+  drained.store(true);
+  sweeper.join();
   core_->pool.Stop();
   core_->light_pool.Stop();
   if (reaper_.joinable()) reaper_.join();

@@ -212,10 +212,10 @@ void StreamSet::Remove(Member* member) {
   members_.erase(std::remove(members_.begin(), members_.end(), member), members_.end());
 }
 
-void StreamSet::EndIdle() {
+void StreamSet::EndIdle(std::chrono::steady_clock::duration min_idle) {
   // Under the lock: a member cannot be removed (and deleted) while it is being ended.
   std::lock_guard<std::mutex> lock(mutex_);
-  for (Member* member : members_) member->EndIfIdle();
+  for (Member* member : members_) member->EndIfIdle(min_idle);
 }
 
 int StreamSet::size() const {

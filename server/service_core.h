@@ -44,23 +44,23 @@
 
 namespace atom::server {
 
-// The open streams, so that a shutdown can end the idle ones at once (a stream waiting for
-// its client's next request would otherwise hold the shutdown for the whole grace) and so
-// that their number is bounded (--max-streams).
+// The open streams, so that a shutdown can end the idle ones (a stream left open without
+// requests would otherwise hold the shutdown for the whole grace) while streams in use finish
+// within the grace, and so that their number is bounded (--max-streams).
 class StreamSet {
  public:
   class Member {
    public:
     virtual ~Member() = default;
-    // Ends the stream with UNAVAILABLE if it is waiting for a request; a busy stream ends
-    // after its current response instead (it sees ServerCore::stopping).
-    virtual void EndIfIdle() = 0;
+    // Ends the stream with UNAVAILABLE if it has been waiting for its client's next request
+    // for at least `min_idle`; a stream in use goes on (a shutdown's grace is for it).
+    virtual void EndIfIdle(std::chrono::steady_clock::duration min_idle) = 0;
   };
   explicit StreamSet(int max_streams) : max_streams_(max_streams) {}
   // False (and nothing added) when max_streams are open.
   bool Add(Member* member);
   void Remove(Member* member);
-  void EndIdle();
+  void EndIdle(std::chrono::steady_clock::duration min_idle);
   int size() const;
   int max_streams() const { return max_streams_; }
 
@@ -201,6 +201,7 @@ class StreamReactor final : public grpc::ServerBidiReactor<grpc::ByteBuffer, grp
     {
       std::lock_guard<std::mutex> lock(mutex_);
       reading_ = false;
+      last_activity_ = std::chrono::steady_clock::now();
       if (finished_) return;  // ended by EndIfIdle while the read was pending
     }
     if (!ok) {  // the client closed its side (or the call ended)
@@ -254,17 +255,13 @@ class StreamReactor final : public grpc::ServerBidiReactor<grpc::ByteBuffer, grp
       FinishOnce(grpc::Status(grpc::StatusCode::CANCELLED, "the stream was closed"));
       return;
     }
-    if (core_.stopping.load()) {
-      FinishOnce(ToGrpc(absl::UnavailableError("the server is shutting down")));
-      return;
-    }
     Read();
   }
 
-  void EndIfIdle() override {
+  void EndIfIdle(std::chrono::steady_clock::duration min_idle) override {
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      if (!reading_ || finished_) return;
+      if (!reading_ || finished_ || std::chrono::steady_clock::now() - last_activity_ < min_idle) return;
       finished_ = true;
     }
     this->Finish(ToGrpc(absl::UnavailableError("the server is shutting down")));
@@ -281,6 +278,7 @@ class StreamReactor final : public grpc::ServerBidiReactor<grpc::ByteBuffer, grp
       std::lock_guard<std::mutex> lock(mutex_);
       if (finished_) return;
       reading_ = true;
+      last_activity_ = std::chrono::steady_clock::now();
     }
     this->StartRead(&read_buffer_);
   }
@@ -317,8 +315,9 @@ class StreamReactor final : public grpc::ServerBidiReactor<grpc::ByteBuffer, grp
   InlineHandler inline_handler_;
   bool registered_ = false;
   std::mutex mutex_;
-  bool reading_ = false;   // a read is pending (the stream is idle)
+  bool reading_ = false;   // a read is pending (waiting for the client's next request)
   bool finished_ = false;  // Finish was called
+  std::chrono::steady_clock::time_point last_activity_ = std::chrono::steady_clock::now();
   std::int64_t messages_ = 0;
   grpc::ByteBuffer read_buffer_;
   grpc::ByteBuffer write_buffer_;

@@ -462,7 +462,7 @@ TEST(ServerStreamsTest, StreamsBeyondMaxStreamsAreResourceExhausted) {
   EXPECT_TRUE(again->Finish().ok());
 }
 
-TEST(ServerStreamsTest, AShutdownEndsAnIdleStreamAtOnceNotAfterTheGrace) {
+TEST(ServerStreamsTest, AShutdownEndsAStreamWithoutRequestsWithinASecondNotAfterTheGrace) {
   auto server = TestServer::Start();
   auto connection = server->Connect(absl::Seconds(20));
   auto stub = v1::EnvService::NewStub(connection->channel());
