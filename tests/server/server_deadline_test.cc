@@ -60,6 +60,20 @@ absl::StatusOr<std::unique_ptr<client::RemotePredictor>> HeavySession(std::share
   return client::RemotePredictor::Create(std::move(connection), "atom", HeavyScene(), config, {.stream = false});
 }
 
+// The slack after a deadline is one solver iteration, and a sanitizer build iterates about 3×
+// slower (measured under asan-ci: 2.9–3.5 s for the 2.6 s of the release build).
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+constexpr double kIterationSlowdown = 3.0;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+constexpr double kIterationSlowdown = 3.0;
+#else
+constexpr double kIterationSlowdown = 1.0;
+#endif
+#else
+constexpr double kIterationSlowdown = 1.0;
+#endif
+
 TEST(ServerDeadline, ObserveBudgetIsADeadlineWithAFlaggedPrediction) {
   server::ServerOptions options = testing::TestServerOptions();
   options.max_observe_seconds = 2.0;
@@ -85,7 +99,7 @@ TEST(ServerDeadline, ObserveBudgetIsADeadlineWithAFlaggedPrediction) {
     ASSERT_TRUE(p.ok()) << p.status();
     std::printf("observe %d under a 2 s budget: %.2f s\n", t, seconds);
     EXPECT_GE(seconds, 2.0);
-    EXPECT_LE(seconds, 2.6) << "observe " << t << ": overran the 2 s budget";
+    EXPECT_LE(seconds, 2.0 + 0.6 * kIterationSlowdown) << "observe " << t << ": overran the 2 s budget";
     EXPECT_EQ(p->solver.status, "max_time");
     EXPECT_TRUE(absl::StrContains(p->solver.message, "budget of 2 s (--max-observe-seconds) ran out"))
         << p->solver.message;
