@@ -44,9 +44,12 @@ target_link_libraries(atom_testing INTERFACE GTest::gtest GTest::gmock GTest::gt
 #                           closed_loop_client_test), Cairo
 #                           drawing (render_test; server_render_test draws over RPC), and the
 #                           allocation-count tests (env_alloc_test, vector_env_alloc_test: they
-#                           count allocations, memory safety of the same steps is env_test's)
+#                           count allocations, memory safety of the same steps is env_test's),
+#                           and server_deadline_test (its bounds are wall time of one solver
+#                           iteration, which a sanitizer build on a loaded machine stretches
+#                           3–10×: 2.9 to 8 s against 2.6 s measured here)
 set(ATOM_SANITIZER_CI_SKIP bench_server_test bench_cli_test bridge_test closed_loop_client_test render_test
-    env_alloc_test vector_env_alloc_test)
+    env_alloc_test vector_env_alloc_test server_deadline_test)
 set(ATOM_TSAN_CI vector_env_test server_units_test)
 # Build targets per label: `cmake --build --preset asan-ci --target tests-asan-ci` builds only
 # the test binaries (and what they run) that `ctest -L asan-ci` runs.
