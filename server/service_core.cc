@@ -213,9 +213,16 @@ void StreamSet::Remove(Member* member) {
 }
 
 void StreamSet::EndIdle(std::chrono::steady_clock::duration min_idle) {
-  // Under the lock: a member cannot be removed (and deleted) while it is being ended.
-  std::lock_guard<std::mutex> lock(mutex_);
-  for (Member* member : members_) member->EndIfIdle(min_idle);
+  // Claimed under the lock (a member is not deleted before it is finished, and only its claimer
+  // finishes it), ended after releasing it (its OnDone takes the lock to remove it).
+  std::vector<Member*> claimed;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (Member* member : members_) {
+      if (member->ClaimIfIdle(min_idle)) claimed.push_back(member);
+    }
+  }
+  for (Member* member : claimed) member->EndClaimed();
 }
 
 int StreamSet::size() const {

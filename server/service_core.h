@@ -52,9 +52,13 @@ class StreamSet {
   class Member {
    public:
     virtual ~Member() = default;
-    // Ends the stream with UNAVAILABLE if it has been waiting for its client's next request
-    // for at least `min_idle`; a stream in use goes on (a shutdown's grace is for it).
-    virtual void EndIfIdle(std::chrono::steady_clock::duration min_idle) = 0;
+    // True if the stream has been waiting for its client's next request for at least
+    // `min_idle`: it is then claimed (nothing else will finish it) and EndClaimed() must follow.
+    // A stream in use goes on (a shutdown's grace is for it).
+    virtual bool ClaimIfIdle(std::chrono::steady_clock::duration min_idle) = 0;
+    // Ends a claimed stream with UNAVAILABLE. Called without StreamSet's lock: gRPC may run
+    // the stream's OnDone (which removes it from the set) inside this call.
+    virtual void EndClaimed() = 0;
   };
   explicit StreamSet(int max_streams) : max_streams_(max_streams) {}
   // False (and nothing added) when max_streams are open.
@@ -258,14 +262,14 @@ class StreamReactor final : public grpc::ServerBidiReactor<grpc::ByteBuffer, grp
     Read();
   }
 
-  void EndIfIdle(std::chrono::steady_clock::duration min_idle) override {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (!reading_ || finished_ || std::chrono::steady_clock::now() - last_activity_ < min_idle) return;
-      finished_ = true;
-    }
-    this->Finish(ToGrpc(absl::UnavailableError("the server is shutting down")));
+  bool ClaimIfIdle(std::chrono::steady_clock::duration min_idle) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!reading_ || finished_ || std::chrono::steady_clock::now() - last_activity_ < min_idle) return false;
+    finished_ = true;  // from here on only EndClaimed finishes it, so it outlives the claim
+    return true;
   }
+
+  void EndClaimed() override { this->Finish(ToGrpc(absl::UnavailableError("the server is shutting down"))); }
 
   void OnDone() override {
     if (registered_) core_.streams.Remove(this);
