@@ -56,6 +56,18 @@ bool SetFirstEnum(Message* message, const std::string& name, int value) {
   return false;
 }
 
+// CloseEnv of `env_id`; its response (steps) in *closed if given.
+grpc::Status CloseEnv(v1::EnvService::Stub& stub, const client::Connection& connection, const std::string& env_id,
+                      v1::CloseEnvResponse* closed = nullptr) {
+  v1::CloseEnvRequest request;
+  request.set_env_id(env_id);
+  v1::CloseEnvResponse response;
+  auto context = connection.NewContext();
+  const grpc::Status status = stub.CloseEnv(context.get(), request, &response);
+  if (closed != nullptr) *closed = response;
+  return status;
+}
+
 v1::CreateEnvRequest ExchangeMessage() {
   v1::CreateEnvRequest request;
   absl::StatusOr<std::string_view> text = env::BuiltinScenarioText("exchange");
@@ -140,11 +152,8 @@ TEST_F(ServerHardeningTest, ARetriedStepIsAnsweredAgainNotAppliedTwice) {
       << skipped.error_message();
   const grpc::Status other = step(1, -0.3, &changed);  // same step, another action: not a retry
   EXPECT_EQ(other.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
-  v1::CloseEnvRequest close;
-  close.set_env_id(created.env_id());
   v1::CloseEnvResponse closed;
-  auto context = connection_->NewContext();
-  ASSERT_TRUE(stub->CloseEnv(context.get(), close, &closed).ok());
+  ASSERT_TRUE(CloseEnv(*stub, *connection_, created.env_id(), &closed).ok());
   EXPECT_EQ(closed.steps(), 2u);  // the replayed step was not applied
 }
 
@@ -167,21 +176,13 @@ TEST_F(ServerHardeningTest, ARetriedCreateEnvReturnsTheSameEnv) {
     const grpc::Status s = stub->CreateEnv(context.get(), create, &clash);
     EXPECT_EQ(s.error_code(), grpc::StatusCode::FAILED_PRECONDITION) << s.error_message();
   }
-  v1::CloseEnvRequest close;
-  close.set_env_id(first.env_id());
-  v1::CloseEnvResponse closed;
-  {
-    auto context = connection_->NewContext();
-    ASSERT_TRUE(stub->CloseEnv(context.get(), close, &closed).ok());
-  }
+  ASSERT_TRUE(CloseEnv(*stub, *connection_, first.env_id()).ok());
   // Closing the env forgets its id: the id may create a new env now.
   v1::CreateEnvResponse fresh;
   auto context = connection_->NewContext();
   ASSERT_TRUE(stub->CreateEnv(context.get(), create, &fresh).ok());
   EXPECT_NE(fresh.env_id(), first.env_id());
-  close.set_env_id(fresh.env_id());
-  auto close_context = connection_->NewContext();
-  EXPECT_TRUE(stub->CloseEnv(close_context.get(), close, &closed).ok());
+  EXPECT_TRUE(CloseEnv(*stub, *connection_, fresh.env_id()).ok());
 }
 
 // Adds `n` small box walls along the top of exchange's map (inside its bounds, off the paths).
@@ -212,11 +213,7 @@ TEST(ServerLimitsTest, ACreateEnvWhoseReplyCannotBeSentCreatesNothing) {
     auto context = connection->NewContext();
     const grpc::Status s = stub->CreateEnv(context.get(), create, &response);
     if (s.ok()) {
-      v1::CloseEnvRequest close;
-      close.set_env_id(response.env_id());
-      v1::CloseEnvResponse closed;
-      auto close_context = connection->NewContext();
-      ASSERT_TRUE(stub->CloseEnv(close_context.get(), close, &closed).ok());
+      ASSERT_TRUE(CloseEnv(*stub, *connection, response.env_id()).ok());
       continue;
     }
     ASSERT_EQ(s.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << s.error_message();
@@ -312,13 +309,7 @@ TEST(ServerLimitsTest, OneClientCannotTakeEveryEnvSlot) {
     EXPECT_TRUE(absl::StrContains(s.error_message(), "ipv4:127.0.0.1")) << s.error_message();
   }
   // A vector env of 2 counts 2 against the same quota.
-  v1::CloseEnvRequest close;
-  close.set_env_id(ids[0]);
-  v1::CloseEnvResponse closed;
-  {
-    auto context = connection->NewContext();
-    ASSERT_TRUE(stub->CloseEnv(context.get(), close, &closed).ok());
-  }
+  ASSERT_TRUE(CloseEnv(*stub, *connection, ids[0]).ok());
   v1::CreateVectorEnvRequest vector;
   vector.set_name("exchange");
   vector.set_num_envs(2);
