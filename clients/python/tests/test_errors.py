@@ -8,6 +8,7 @@ import pytest
 
 import atom_gym
 from atom_gym import errors
+from atom_gym.connection import Connection
 from atom_gym.local_server import LocalServer
 from conftest import atomd_path
 
@@ -65,8 +66,11 @@ def test_unreachable_server_is_unavailable():
 
 
 def test_deadline_exceeded(address):
-    with pytest.raises(atom_gym.DeadlineExceededError) as info:
-        atom_gym.AtomEnv(address, "exchange", timeout=1e-6)
+    # retries=0: the default repeats a CreateEnv whose deadline passed, and a repeat can be
+    # answered from the server's request_id cache within gRPC's 1 ms timer granularity.
+    with Connection(address, timeout=1e-6, retries=0) as conn:
+        with pytest.raises(atom_gym.DeadlineExceededError) as info:
+            atom_gym.AtomEnv(conn, "exchange")
     assert isinstance(info.value, TimeoutError)
 
 
