@@ -61,6 +61,20 @@ struct BehaviorContext {
   Rng* rng = nullptr;
 };
 
+// The force hook of a human that is a dynamic body (not kinematic): every sub-step the env
+// integrates v += Acceleration·h (plus one noise kick per control step) and caps |v| at max_speed.
+class ForceDrivenMotion {
+ public:
+  virtual ~ForceDrivenMotion() = default;
+  virtual double preferred_speed() const = 0;
+  virtual double max_speed() const = 0;
+  virtual double noise_std() const = 0;  // m per control step
+  // F_self from every agent's state (only agents[self] need be marked reactive; the others are
+  // treated as obstacles that move at their velocity). scratch.size() >= agents.size().
+  virtual Vec2 Acceleration(absl::Span<const SocialForceAgent> agents, int self, const ObstacleMap& obstacles,
+                            absl::Span<Vec2> scratch) const = 0;
+};
+
 class HumanModel {
  public:
   virtual ~HumanModel() = default;
@@ -80,6 +94,8 @@ class HumanModel {
   virtual int script_index() const { return -1; }
   // The round's scripted points (empty for force models).
   virtual const Path2& script() const;
+  // Models that are not kinematic move by this hook; null for kinematic ones.
+  virtual const ForceDrivenMotion* force() const { return nullptr; }
 };
 
 class ScriptedHuman : public HumanModel {
@@ -130,7 +146,7 @@ class DoorwayHuman : public ScriptedHuman {
   int steps_waited_ = 0;
 };
 
-class SocialForceHuman : public HumanModel {
+class SocialForceHuman : public HumanModel, public ForceDrivenMotion {
  public:
   SocialForceHuman(const AgentSpec& agent, const SocialForceBehaviorParams& params, double noise_std, double dt);
 
@@ -139,14 +155,13 @@ class SocialForceHuman : public HumanModel {
   Vec2 InitialVelocity() const override { return initial_velocity_; }
   Vec2 PlanStep(const BehaviorContext& ctx) override;  // returns the current position (unused)
   bool finished() const override { return true; }
+  const ForceDrivenMotion* force() const override { return this; }
 
-  double preferred_speed() const { return params_.preferred_speed; }
-  double max_speed() const { return params_.preferred_speed * params_.max_speed_multiplier; }
-  double noise_std() const { return noise_std_; }
-  // F_self from every agent's state (only agents[self] need be marked reactive; the others are
-  // treated as obstacles that move at their velocity). scratch.size() >= agents.size().
+  double preferred_speed() const override { return params_.preferred_speed; }
+  double max_speed() const override { return params_.preferred_speed * params_.max_speed_multiplier; }
+  double noise_std() const override { return noise_std_; }
   Vec2 Acceleration(absl::Span<const SocialForceAgent> agents, int self, const ObstacleMap& obstacles,
-                    absl::Span<Vec2> scratch) const;
+                    absl::Span<Vec2> scratch) const override;
 
  private:
   SocialForceBehaviorParams params_;

@@ -108,7 +108,7 @@ struct Env::State {
   bool any_force = false;
 
   std::vector<std::unique_ptr<HumanModel>> models;  // per agent; null for the robot
-  std::vector<SocialForceHuman*> force_models;      // per agent; null unless social_force
+  std::vector<const ForceDrivenMotion*> force_models;  // per agent; null unless force-driven
   std::vector<PhysicsWorld::BodyMode> modes;
   std::vector<AgentState> agents;  // knot k: position, mean velocity of the last step
   std::vector<Vec2> previous;      // positions at knot k while stepping
@@ -264,7 +264,7 @@ absl::StatusOr<ResetResult> Env::Reset(std::optional<std::uint64_t> seed, const 
       s.any_scripted = true;
     } else {
       s.modes[i] = PhysicsWorld::BodyMode::kDynamic;
-      s.force_models[i] = static_cast<SocialForceHuman*>(&m);
+      s.force_models[i] = m.force();
       s.any_force = true;
     }
   }
@@ -372,7 +372,7 @@ absl::StatusOr<StepResult> Env::Step(absl::Span<const double> action) {
   kicks.fill(Vec2::Zero());
   if (s.any_force) {
     for (int i = 0; i < n && i < kMaxAgents; ++i) {
-      const SocialForceHuman* m = s.force_models[i];
+      const ForceDrivenMotion* m = s.force_models[i];
       if (m != nullptr && m->noise_std() > 0.0) {
         const double nx = s.rng.Normal();
         const double ny = s.rng.Normal();
@@ -404,7 +404,7 @@ absl::StatusOr<StepResult> Env::Step(absl::Span<const double> action) {
         a.reactive = false;
       }
       for (int i = 0; i < n; ++i) {
-        const SocialForceHuman* m = s.force_models[i];
+        const ForceDrivenMotion* m = s.force_models[i];
         if (m == nullptr) continue;
         s.sf_agents[i].reactive = true;
         const Vec2 acc = m->Acceleration(s.sf_agents, i, s.obstacles, absl::MakeSpan(s.sf_scratch));
