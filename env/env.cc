@@ -1,7 +1,6 @@
 #include "env/env.h"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <limits>
 
@@ -117,6 +116,16 @@ struct Env::State {
   std::vector<std::uint8_t> colliding;  // N×N pair state, for edge-triggered events
   std::vector<SocialForceAgent> sf_agents;
   std::vector<Vec2> sf_scratch;
+  std::vector<Vec2> kicks;  // force-driven humans' noise this control step
+
+  void BeginStep();
+  Vec2 ApplySafety(const ScenarioSpec& sc, int robot, Vec2 command);
+  void PlanKinematicHumans(const ScenarioSpec& sc, int robot);
+  void DrawForceKicks(double dt);
+  void SetSubStepVelocities(const ScenarioSpec& sc, int robot, const Vec2& command, int sub, double h);
+  void RecordContacts(const ScenarioSpec& sc, int robot, double t);
+  void SettleKnot(const ScenarioSpec& sc, int robot);
+  StepResult Outcome(const ScenarioSpec& sc, int robot);
 
   Observation obs;
   StepInfo info;
@@ -137,6 +146,7 @@ Env::Env(EnvSpec spec, ScenarioSpec scenario)
   s.colliding.assign(n * n, 0);
   s.sf_agents.resize(n);
   s.sf_scratch.resize(n);
+  s.kicks.assign(n, Vec2::Zero());
   s.obs.agents.resize(n);
   s.obs.flat.assign(spec_.observation_size, 0.0f);
   s.info.humans.resize(n);
@@ -295,187 +305,197 @@ absl::StatusOr<StepResult> Env::Step(const Vec2& velocity) {
   return Step(absl::MakeConstSpan(a, 2));
 }
 
-absl::StatusOr<StepResult> Env::Step(absl::Span<const double> action) {
-  // Validate before touching anything: a refused action leaves the world as it was.
+namespace {
+
+absl::Status ValidateAction(absl::Span<const double> action) {
   if (action.size() != kActionSize) {
     return absl::InvalidArgumentError(
         absl::StrCat("action: expected ", kActionSize, " values (vx, vy) in m/s, got ", action.size()));
   }
   for (int i = 0; i < kActionSize; ++i) {
     if (!std::isfinite(action[i])) {
-      return absl::InvalidArgumentError(absl::StrFormat("action[%d] (%s) is %s; actions must be finite", i,
-                                                        i == 0 ? "vx" : "vy", std::isnan(action[i]) ? "NaN" : (action[i] > 0 ? "+Inf" : "-Inf")));
+      return absl::InvalidArgumentError(
+          absl::StrFormat("action[%d] (%s) is %s; actions must be finite", i, i == 0 ? "vx" : "vy",
+                          std::isnan(action[i]) ? "NaN" : (action[i] > 0 ? "+Inf" : "-Inf")));
     }
   }
-  State& s = *state_;
-  if (s.round < 0) return absl::FailedPreconditionError("Step before the first Reset");
-  if (s.over) return absl::FailedPreconditionError("the episode is over (terminated or truncated); call Reset");
+  return absl::OkStatus();
+}
 
-  const ScenarioSpec& sc = scenario_;
-  const int n = sc.num_agents();
-  const int robot = spec_.robot;
-  const double dt = sc.dt;
-  const int substeps = sc.physics_substeps;
-  const double h = dt / substeps;
-  StepInfo& info = s.info;
+// The action clipped to the disc |v| <= vmax (direction kept); *clipped says whether it was.
+Vec2 ClipToSpeed(absl::Span<const double> action, double vmax, bool* clipped) {
+  Vec2 command(action[0], action[1]);
+  const double speed = command.norm();
+  if (std::isfinite(speed)) {
+    *clipped = speed > vmax * (1.0 + 1e-12);
+    if (*clipped) command *= vmax / speed;
+    return command;
+  }
+  // |action| ≳ 1.3e154: the squares overflow (and vmax/inf would stop the robot). Scale by
+  // the larger component first, which keeps the direction; the speed is far over the cap.
+  command /= std::max(std::abs(command.x()), std::abs(command.y()));
+  command *= vmax / command.norm();
+  *clipped = true;
+  return command;
+}
+
+}  // namespace
+
+// Step's phases, in the order they consume the RNG (kinematic humans' noise, then the force kicks).
+void Env::State::BeginStep() {
   info.collisions.clear();
   info.robot_human_collisions = 0;
   info.robot_wall_contact = false;
   info.safety_stop = false;
   std::fill(info.min_robot_distance.begin(), info.min_robot_distance.end(), std::numeric_limits<double>::infinity());
+}
 
-  // Command: clip to the speed cap, then the optional safety layer.
-  Vec2 command(action[0], action[1]);
-  const double vmax = sc.robot_max_speed();
-  const double speed = command.norm();
-  if (std::isfinite(speed)) {
-    info.action_clipped = speed > vmax * (1.0 + 1e-12);
-    if (info.action_clipped) command *= vmax / speed;
-  } else {
-    // |action| ≳ 1.3e154: the squares overflow (and vmax/inf would stop the robot). Scale by
-    // the larger component first, which keeps the direction; the speed is far over the cap.
-    command /= std::max(std::abs(command.x()), std::abs(command.y()));
-    command *= vmax / command.norm();
-    info.action_clipped = true;
-  }
+// The optional safety layer: hold the robot if its next point is too close to a human or in a box.
+Vec2 Env::State::ApplySafety(const ScenarioSpec& sc, int robot, Vec2 command) {
   const RobotSafetySpec& safety = sc.robot_safety;
-  if (safety.human_stop_distance > 0.0 || !safety.keep_out.empty()) {
-    const Vec2 next = s.agents[robot].position + command * dt;
-    bool hold = false;
-    for (int i = 0; i < n && !hold; ++i) {
-      if (i != robot && (next - s.agents[i].position).norm() < safety.human_stop_distance) hold = true;
-    }
-    for (const Box& box : safety.keep_out) hold = hold || box.Contains(next);
-    if (hold) {
-      command = Vec2::Zero();
-      info.safety_stop = true;
-    }
+  if (safety.human_stop_distance <= 0.0 && safety.keep_out.empty()) return command;
+  const Vec2 next = agents[robot].position + command * sc.dt;
+  bool hold = false;
+  for (int i = 0; i < sc.num_agents() && !hold; ++i) {
+    if (i != robot && (next - agents[i].position).norm() < safety.human_stop_distance) hold = true;
   }
-  info.command = command;
+  for (const Box& box : safety.keep_out) hold = hold || box.Contains(next);
+  if (!hold) return command;
+  info.safety_stop = true;
+  return Vec2::Zero();
+}
 
-  // Kinematic humans decide where they will be at k+1, from the state at k.
+// Kinematic humans decide where they will be at k+1, from the state at k.
+void Env::State::PlanKinematicHumans(const ScenarioSpec& sc, int robot) {
   BehaviorContext ctx;
-  ctx.agents = s.agents;
-  ctx.radii = s.radii;
+  ctx.agents = agents;
+  ctx.radii = radii;
   ctx.robot = robot;
-  ctx.step = s.step;
-  ctx.dt = dt;
-  ctx.rng = &s.rng;
-  for (int i = 0; i < n; ++i) {
-    s.previous[i] = s.agents[i].position;
-    if (i == robot || !s.models[i]->kinematic()) continue;
+  ctx.step = step;
+  ctx.dt = sc.dt;
+  ctx.rng = &rng;
+  for (int i = 0; i < sc.num_agents(); ++i) {
+    previous[i] = agents[i].position;
+    if (i == robot || !models[i]->kinematic()) continue;
     ctx.self = i;
-    s.targets[i] = s.models[i]->PlanStep(ctx);
+    targets[i] = models[i]->PlanStep(ctx);
   }
-  // Social-force noise: one velocity kick per control step.
-  std::array<Vec2, kMaxAgents> kicks;  // (Eigen does not zero-initialise)
-  kicks.fill(Vec2::Zero());
-  if (s.any_force) {
-    for (int i = 0; i < n && i < kMaxAgents; ++i) {
-      const ForceDrivenMotion* m = s.force_models[i];
-      if (m != nullptr && m->noise_std() > 0.0) {
-        const double nx = s.rng.Normal();
-        const double ny = s.rng.Normal();
-        kicks[i] = (m->noise_std() / dt) * Vec2(nx, ny);
-      }
+}
+
+// Force-driven humans' noise: one velocity kick per control step.
+void Env::State::DrawForceKicks(double dt) {
+  std::fill(kicks.begin(), kicks.end(), Vec2::Zero());
+  if (!any_force) return;
+  for (size_t i = 0; i < kicks.size(); ++i) {
+    const ForceDrivenMotion* m = force_models[i];
+    if (m != nullptr && m->noise_std() > 0.0) {
+      const double nx = rng.Normal();
+      const double ny = rng.Normal();
+      kicks[i] = (m->noise_std() / dt) * Vec2(nx, ny);
     }
   }
+}
 
-  const double t0 = s.step * dt;
-  s.world.ClearContactDistances();
-  for (int sub = 0; sub < substeps; ++sub) {
-    s.world.SetVelocity(robot, command);
-    const double remaining = (substeps - sub) * h;
-    for (int i = 0; i < n; ++i) {
-      if (s.modes[i] == PhysicsWorld::BodyMode::kKinematic) {
-        s.world.SetVelocity(i, (s.targets[i] - s.world.Position(i)) / remaining);
-      }
-    }
-    if (s.any_force) {
-      for (int j = 0; j < n; ++j) {
-        SocialForceAgent& a = s.sf_agents[j];
-        a.position = s.world.Position(j);
-        a.velocity = s.modes[j] == PhysicsWorld::BodyMode::kKinematic ? (s.targets[j] - s.previous[j]) / dt
-                     : j == robot                                     ? command
-                                                                      : s.world.Velocity(j);
-        a.goal = sc.agents[j].goal;
-        a.preferred_speed = s.force_models[j] != nullptr ? s.force_models[j]->preferred_speed() : 0.0;
-        a.acceleration = Vec2::Zero();
-        a.reactive = false;
-      }
-      for (int i = 0; i < n; ++i) {
-        const ForceDrivenMotion* m = s.force_models[i];
-        if (m == nullptr) continue;
-        s.sf_agents[i].reactive = true;
-        const Vec2 acc = m->Acceleration(s.sf_agents, i, s.obstacles, absl::MakeSpan(s.sf_scratch));
-        s.sf_agents[i].reactive = false;
-        Vec2 v = s.sf_agents[i].velocity + acc * h + (sub == 0 ? kicks[i] : Vec2::Zero());
-        const double cap = m->max_speed();
-        if (v.norm() > cap) v *= cap / v.norm();
-        s.world.SetVelocity(i, v);
-      }
-    }
-    s.world.Step(h);
-
-    const double t = t0 + (sub + 1) * h;
-    for (int i = 0; i < n; ++i) {
-      for (int j = i + 1; j < n; ++j) {
-        const double d = (s.world.Position(i) - s.world.Position(j)).norm();
-        const bool contact = s.world.Touching(i, j);
-        const bool now = contact || d < sc.collision_distance;
-        std::uint8_t& was = s.colliding[i * n + j];
-        if (now && !was) {
-          info.collisions.push_back(CollisionEvent{s.step + 1, t, i, j, d, contact});
-          if (i == robot || j == robot) ++info.robot_human_collisions;
-        }
-        was = now;
-        if (i == robot || j == robot) {
-          // The substep's end, and any contact Box2D solved during it (at a time of impact).
-          double& closest = info.min_robot_distance[i == robot ? j : i];
-          closest = std::min({closest, d, s.world.ContactDistance(i, j)});
-        }
-      }
-    }
-    info.robot_wall_contact = info.robot_wall_contact || s.world.TouchingWall(robot);
-  }
-
-  // Knot k+1. Scripted humans sit exactly on their (double precision) scripted point.
+// Velocities for sub-step `sub` of h: the robot's command, kinematic humans towards their
+// target, force-driven humans integrated from the forces on every agent's current state.
+void Env::State::SetSubStepVelocities(const ScenarioSpec& sc, int robot, const Vec2& command, int sub, double h) {
+  const int n = sc.num_agents();
+  world.SetVelocity(robot, command);
+  const double remaining = (sc.physics_substeps - sub) * h;
   for (int i = 0; i < n; ++i) {
-    if (s.modes[i] == PhysicsWorld::BodyMode::kKinematic) {
-      s.world.SetPosition(i, s.targets[i]);
-      s.world.SetVelocity(i, Vec2::Zero());
-      s.agents[i].position = s.targets[i];
+    if (modes[i] != PhysicsWorld::BodyMode::kKinematic) continue;
+    world.SetVelocity(i, (targets[i] - world.Position(i)) / remaining);
+  }
+  if (!any_force) return;
+  for (int j = 0; j < n; ++j) {
+    SocialForceAgent& a = sf_agents[j];
+    a.position = world.Position(j);
+    a.velocity = modes[j] == PhysicsWorld::BodyMode::kKinematic ? (targets[j] - previous[j]) / sc.dt
+                 : j == robot                                   ? command
+                                                                : world.Velocity(j);
+    a.goal = sc.agents[j].goal;
+    a.preferred_speed = force_models[j] != nullptr ? force_models[j]->preferred_speed() : 0.0;
+    a.acceleration = Vec2::Zero();
+    a.reactive = false;
+  }
+  for (int i = 0; i < n; ++i) {
+    const ForceDrivenMotion* m = force_models[i];
+    if (m == nullptr) continue;
+    sf_agents[i].reactive = true;
+    const Vec2 acc = m->Acceleration(sf_agents, i, obstacles, absl::MakeSpan(sf_scratch));
+    sf_agents[i].reactive = false;
+    Vec2 v = sf_agents[i].velocity + acc * h + (sub == 0 ? kicks[i] : Vec2::Zero());
+    const double cap = m->max_speed();
+    if (v.norm() > cap) v *= cap / v.norm();
+    world.SetVelocity(i, v);
+  }
+}
+
+// After a sub-step ending at time t: edge-triggered collision events and the robot's closest
+// approach (the sub-step's end, and any contact Box2D solved during it, at a time of impact).
+void Env::State::RecordContacts(const ScenarioSpec& sc, int robot, double t) {
+  const int n = sc.num_agents();
+  for (int i = 0; i < n; ++i) {
+    for (int j = i + 1; j < n; ++j) {
+      const double d = (world.Position(i) - world.Position(j)).norm();
+      const bool contact = world.Touching(i, j);
+      const bool now = contact || d < sc.collision_distance;
+      std::uint8_t& was = colliding[i * n + j];
+      if (now && !was) {
+        info.collisions.push_back(CollisionEvent{step + 1, t, i, j, d, contact});
+        if (i == robot || j == robot) ++info.robot_human_collisions;
+      }
+      was = now;
+      if (i == robot || j == robot) {
+        double& closest = info.min_robot_distance[i == robot ? j : i];
+        closest = std::min({closest, d, world.ContactDistance(i, j)});
+      }
+    }
+  }
+  info.robot_wall_contact = info.robot_wall_contact || world.TouchingWall(robot);
+}
+
+// Knot k+1: positions and mean velocities over the step. Scripted humans sit exactly on their
+// (double precision) scripted point, not Box2D's float one.
+void Env::State::SettleKnot(const ScenarioSpec& sc, int robot) {
+  const int n = sc.num_agents();
+  for (int i = 0; i < n; ++i) {
+    if (modes[i] == PhysicsWorld::BodyMode::kKinematic) {
+      world.SetPosition(i, targets[i]);
+      world.SetVelocity(i, Vec2::Zero());
+      agents[i].position = targets[i];
     } else {
-      s.agents[i].position = s.world.Position(i);
+      agents[i].position = world.Position(i);
     }
-    s.agents[i].velocity = (s.agents[i].position - s.previous[i]) / dt;
+    agents[i].velocity = (agents[i].position - previous[i]) / sc.dt;
   }
   for (int i = 0; i < n; ++i) {
-    // Knot k+1 too: scripted humans sit on their double-precision point, not Box2D's float one.
     if (i == robot) continue;
     double& closest = info.min_robot_distance[i];
-    closest = std::min(closest, (s.agents[i].position - s.agents[robot].position).norm());
+    closest = std::min(closest, (agents[i].position - agents[robot].position).norm());
   }
-  ++s.step;
-  s.round_collisions += info.robot_human_collisions;
-  FillObservation(sc, s.round, s.step, s.agents, &s.obs);
+  ++step;
+  round_collisions += info.robot_human_collisions;
+}
 
+// The step's info, termination and reward, from the knot just settled.
+StepResult Env::State::Outcome(const ScenarioSpec& sc, int robot) {
   const Vec2& goal = sc.agents[robot].goal;
-  const double d_before = (s.previous[robot] - goal).norm();
-  const double d_after = (s.agents[robot].position - goal).norm();
-  info.round = s.round;
-  info.step = s.step;
+  const double d_before = (previous[robot] - goal).norm();
+  const double d_after = (agents[robot].position - goal).norm();
+  info.round = round;
+  info.step = step;
   info.goal_distance = d_after;
   info.reached_goal = d_after <= sc.goal_tolerance;
-  info.round_collisions = s.round_collisions;
-  bool scripts_done = s.any_scripted;
-  for (int i = 0; i < n; ++i) {
+  info.round_collisions = round_collisions;
+  bool scripts_done = any_scripted;
+  for (int i = 0; i < sc.num_agents(); ++i) {
     HumanStatus& hs = info.humans[i];
     if (i == robot) {
       hs = HumanStatus{};
       continue;
     }
-    const HumanModel& m = *s.models[i];
+    const HumanModel& m = *models[i];
     hs.model = m.Name();
     hs.waiting = m.waiting();
     hs.finished = m.finished();
@@ -483,19 +503,47 @@ absl::StatusOr<StepResult> Env::Step(absl::Span<const double> action) {
     if (m.kinematic() && !m.finished()) scripts_done = false;
   }
   info.scripts_done = scripts_done;
-  const int max_steps = sc.rounds[s.round].max_steps;
-  info.step_limit = max_steps > 0 && s.step >= max_steps;
+  const int max_steps = sc.rounds[round].max_steps;
+  info.step_limit = max_steps > 0 && step >= max_steps;
 
   StepResult result;
-  result.observation = &s.obs;
+  result.observation = &obs;
   result.info = &info;
   result.terminated = info.reached_goal || (sc.collision_terminates && info.robot_human_collisions > 0);
   result.truncated = !result.terminated && (info.step_limit || (sc.end_when_scripts_done && scripts_done));
   const RewardSpec& w = sc.reward;
   result.reward = w.progress * (d_before - d_after) - w.time - w.collision * info.robot_human_collisions +
                   (info.reached_goal ? w.goal : 0.0);
-  s.over = result.terminated || result.truncated;
+  over = result.terminated || result.truncated;
   return result;
+}
+
+absl::StatusOr<StepResult> Env::Step(absl::Span<const double> action) {
+  // Validate before touching anything: a refused action leaves the world as it was.
+  if (absl::Status valid = ValidateAction(action); !valid.ok()) return valid;
+  State& s = *state_;
+  if (s.round < 0) return absl::FailedPreconditionError("Step before the first Reset");
+  if (s.over) return absl::FailedPreconditionError("the episode is over (terminated or truncated); call Reset");
+
+  const ScenarioSpec& sc = scenario_;
+  const int robot = spec_.robot;
+  const double h = sc.dt / sc.physics_substeps;
+  s.BeginStep();
+  const Vec2 command = s.ApplySafety(sc, robot, ClipToSpeed(action, sc.robot_max_speed(), &s.info.action_clipped));
+  s.info.command = command;
+  s.PlanKinematicHumans(sc, robot);
+  s.DrawForceKicks(sc.dt);
+
+  const double t0 = s.step * sc.dt;
+  s.world.ClearContactDistances();
+  for (int sub = 0; sub < sc.physics_substeps; ++sub) {
+    s.SetSubStepVelocities(sc, robot, command, sub, h);
+    s.world.Step(h);
+    s.RecordContacts(sc, robot, t0 + (sub + 1) * h);
+  }
+  s.SettleKnot(sc, robot);
+  FillObservation(sc, s.round, s.step, s.agents, &s.obs);
+  return s.Outcome(sc, robot);
 }
 
 }  // namespace atom::env
