@@ -195,50 +195,63 @@ struct Reader {
   }
 };
 
-int Main(int argc, char** argv) {
-  Args args;
+// What the flags resolve to, beyond Args.
+struct Setup {
+  SourceFormat format = SourceFormat::kJsonLines;
+  SelectionSpec selection;
+  std::map<std::int64_t, Vec2> given_goals;  // --goal
+  double dt = 0.0;                           // s per frame and per predicted step
+
+  bool recorded() const { return format != SourceFormat::kJsonLines; }
+};
+
+// Phase 1, the command line into `args`. Each phase returns nullopt to go on, or the exit status.
+std::optional<int> ParseCommandLine(int argc, char** argv, Args* args) {
   CLI::App app{"atom-bridge: feeds observed trajectories (ETH/UCY or CSV files, or a live tracker's JSON lines "
                "on stdin) into atomd's PredictorService and writes the predictions as JSON lines"};
-  app.add_option("--input", args.input, "trajectory file, or - for JSON lines on stdin")->capture_default_str();
-  app.add_option("--format", args.format,
+  app.add_option("--input", args->input, "trajectory file, or - for JSON lines on stdin")->capture_default_str();
+  app.add_option("--format", args->format,
                  "auto (by name: - or .jsonl/.ndjson/.json → jsonl, .csv → csv, else sgan), sgan (ETH/UCY "
                  "'frame ped x y'), csv ('t,id,x,y[,vx,vy]'), jsonl")
       ->capture_default_str();
-  app.add_option("--out", args.out, "write the JSON lines to FILE instead of stdout");
-  app.add_option("--server", args.server, "atomd address host:port")->capture_default_str();
-  app.add_option("--predictor", args.predictor,
+  app.add_option("--out", args->out, "write the JSON lines to FILE instead of stdout");
+  app.add_option("--server", args->server, "atomd address host:port")->capture_default_str();
+  app.add_option("--predictor", args->predictor,
                  absl::StrCat("predictor kind: ", absl::StrJoin(PredictorKinds(), ", ")))
       ->capture_default_str();
-  app.add_option("--robot", args.robot, "id of the agent that is the robot (optional)")->check(Int64());
-  app.add_option("--humans", args.humans, "fixed set of human ids, comma-separated (default: every agent of a frame)")
+  app.add_option("--robot", args->robot, "id of the agent that is the robot (optional)")->check(Int64());
+  app.add_option("--humans", args->humans, "fixed set of human ids, comma-separated (default: every agent of a frame)")
       ->delimiter(',')
       ->check(Int64());
-  app.add_option("--goal", args.goals, "goal of an agent, ID:X,Y (repeatable)");
-  app.add_flag("--oracle-goals", args.oracle_goals,
+  app.add_option("--goal", args->goals, "goal of an agent, ID:X,Y (repeatable)");
+  app.add_flag("--oracle-goals", args->oracle_goals,
                "files only: every agent's goal is its last position in the file (--goal overrides)");
-  app.add_option("--horizon", args.horizon, "predicted steps")->capture_default_str()->check(CLI::Range(1, kMaxHorizon));
-  app.add_option("--dt", args.dt,
+  app.add_option("--horizon", args->horizon, "predicted steps")->capture_default_str()->check(CLI::Range(1, kMaxHorizon));
+  app.add_option("--dt", args->dt,
                  "seconds between frames = per predicted step (default: 0.4 for sgan, whose frame ids are 10 per "
                  "step; the median frame step of a csv file; required for jsonl)")
       ->check(FiniteIn(0.0, kMaxDtS));
-  app.add_option("--radius", args.radius, "agent radius (m)")->capture_default_str()->check(FiniteIn(0.0, kMaxRadiusM));
-  app.add_flag("--realtime", args.realtime, "release the frames at the data's rate (by their t)");
-  app.add_option("--max-steps", args.max_steps, "stop after N frames (0: all)")
+  app.add_option("--radius", args->radius, "agent radius (m)")->capture_default_str()->check(FiniteIn(0.0, kMaxRadiusM));
+  app.add_flag("--realtime", args->realtime, "release the frames at the data's rate (by their t)");
+  app.add_option("--max-steps", args->max_steps, "stop after N frames (0: all)")
       ->capture_default_str()->check(Int64() & CLI::NonNegativeNumber);
-  app.add_option("--timeout", args.timeout_s, "deadline of each call to the server (s); a slower answer counts as a server failure (reconnect, retry)")
+  app.add_option("--timeout", args->timeout_s, "deadline of each call to the server (s); a slower answer counts as a server failure (reconnect, retry)")
       ->capture_default_str()->check(FiniteIn(0.0, kMaxTimeoutS));
-  app.add_option("--auth-token-file", args.auth_token_file, "file holding the bearer token atomd requires");
-  app.add_flag("--tls", args.tls, "TLS with the system's root certificates");
-  app.add_option("--tls-ca", args.tls_ca, "PEM CA file to verify the server with (implies --tls)");
-  app.add_option("--tls-server-name", args.tls_server_name, "expected name in the server's certificate");
+  app.add_option("--auth-token-file", args->auth_token_file, "file holding the bearer token atomd requires");
+  app.add_flag("--tls", args->tls, "TLS with the system's root certificates");
+  app.add_option("--tls-ca", args->tls_ca, "PEM CA file to verify the server with (implies --tls)");
+  app.add_option("--tls-server-name", args->tls_server_name, "expected name in the server's certificate");
   app.footer(kFooter);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
+  return std::nullopt;
+}
 
-  // ---- Validate the flags and resolve defaults.
+// Phase 2, the checks across flags: the source format, the agent selection and the goals.
+std::optional<int> CheckFlags(const Args& args, Setup* setup) {
   const std::vector<std::string>& kinds = PredictorKinds();
   if (std::find(kinds.begin(), kinds.end(), args.predictor) == kinds.end()) {
     return BadFlag(absl::StrCat("--predictor '", args.predictor, "': unknown kind (available: ",
@@ -263,51 +276,56 @@ int Main(int argc, char** argv) {
     return BadFlag(absl::StrCat("--humans/--robot: ", args.humans.size() + (args.robot.has_value() ? 1 : 0),
                                 " agents, more than the predictor's limit of ", kMaxAgents));
   }
-  SelectionSpec selection;
-  selection.humans = args.humans;
-  selection.robot = args.robot;
-  std::map<std::int64_t, Vec2> given_goals;
+  setup->format = *format;
+  setup->selection.humans = args.humans;
+  setup->selection.robot = args.robot;
   for (const std::string& spec : args.goals) {
     std::int64_t id = 0;
     Vec2 goal;
     std::string error;
     if (!ParseGoal(spec, &id, &goal, &error)) return BadFlag(error);
-    if (!given_goals.emplace(id, goal).second) return BadFlag(absl::StrCat("--goal: agent ", id, " given twice"));
+    if (!setup->given_goals.emplace(id, goal).second) return BadFlag(absl::StrCat("--goal: agent ", id, " given twice"));
     if (!args.humans.empty() && id != args.robot &&
         std::find(args.humans.begin(), args.humans.end(), id) == args.humans.end()) {
       return BadFlag(absl::StrCat("--goal ", spec, ": agent ", id, " is not in --humans/--robot"));
     }
   }
-  const bool recorded = *format != SourceFormat::kJsonLines;
-  if (args.oracle_goals && !recorded) {
+  if (args.oracle_goals && !setup->recorded()) {
     return BadFlag("--oracle-goals needs a recorded sgan or csv file (a live JSON-lines source has no last position)");
   }
   if (!args.dt.has_value() && *format == SourceFormat::kJsonLines) {
     return BadFlag("--dt is required with a JSON-lines source (its frame rate is not known in advance)");
   }
+  return std::nullopt;
+}
 
-  // ---- Client options (files read now so that a bad path is a flag error).
-  SessionSpec session;
-  session.kind = args.predictor;
-  session.horizon = args.horizon;
-  session.radius = args.radius;
-  session.client.address = args.server;
-  session.client.timeout = absl::Seconds(args.timeout_s);
+// Phase 3, the session and client options (files read now, so that a bad path is a flag error).
+std::optional<int> ConfigureSession(const Args& args, SessionSpec* session) {
+  session->kind = args.predictor;
+  session->horizon = args.horizon;
+  session->radius = args.radius;
+  session->client.address = args.server;
+  session->client.timeout = absl::Seconds(args.timeout_s);
   if (!args.auth_token_file.empty()) {
     absl::StatusOr<std::string> token = client::ReadTextFile(args.auth_token_file);
     if (!token.ok()) return BadFlag(absl::StrCat("--auth-token-file: ", token.status().message()));
-    session.client.auth_token = std::string(absl::StripAsciiWhitespace(*token));
-    if (session.client.auth_token.empty()) return BadFlag("--auth-token-file: the file holds no token");
+    session->client.auth_token = std::string(absl::StripAsciiWhitespace(*token));
+    if (session->client.auth_token.empty()) return BadFlag("--auth-token-file: the file holds no token");
   }
-  session.client.tls = args.tls || !args.tls_ca.empty();
+  session->client.tls = args.tls || !args.tls_ca.empty();
   if (!args.tls_ca.empty()) {
     absl::StatusOr<std::string> pem = client::ReadTextFile(args.tls_ca);
     if (!pem.ok()) return BadFlag(absl::StrCat("--tls-ca: ", pem.status().message()));
-    session.client.tls_root_certs_pem = *pem;
+    session->client.tls_root_certs_pem = *pem;
   }
-  session.client.tls_server_name = args.tls_server_name;
+  session->client.tls_server_name = args.tls_server_name;
+  return std::nullopt;
+}
 
-  // ---- The source.
+// Phase 4, the source the reader thread will read; resolves --dt (and the oracle goals) from a
+// recorded file.
+std::optional<int> OpenSource(const Args& args, Setup* setup, Reader* reader) {
+  const SourceFormat format = setup->format;
   if (args.input != "-") {
     std::error_code ec;
     const std::filesystem::file_status st = std::filesystem::status(args.input, ec);
@@ -315,18 +333,17 @@ int Main(int argc, char** argv) {
       return BadFlag(absl::StrCat("--input '", args.input, "': is a directory; give a file, or - for stdin"));
     }
   }
-  auto reader = std::make_shared<Reader>();
   reader->realtime = args.realtime;
-  if (recorded) {
-    const double sgan_dt = args.dt.value_or(0.4);
+  setup->dt = args.dt.value_or(0.4);  // CheckFlags: a JSON-lines source has its --dt
+  if (setup->recorded()) {
     absl::StatusOr<Recording> recording = absl::UnknownError("not read");
     try {  // the loaders read through istreambuf_iterator, whose read errors are exceptions
-      recording = LoadRecording(args.input, *format, sgan_dt / 10.0);
+      recording = LoadRecording(args.input, format, setup->dt / 10.0);
     } catch (const std::exception& e) {
       return BadFlag(absl::StrCat("--input '", args.input, "': cannot be read (", e.what(), ")"));
     }
     if (!recording.ok()) return BadFlag(absl::StrCat("--input: ", recording.status().message()));
-    if (*format == SourceFormat::kCsv && !args.dt.has_value()) {
+    if (format == SourceFormat::kCsv && !args.dt.has_value()) {
       if (!recording->median_step.has_value()) {
         return BadFlag(absl::StrCat("--dt: cannot be inferred from ", args.input, " (fewer than two frames); give it"));
       }
@@ -334,11 +351,9 @@ int Main(int argc, char** argv) {
         return BadFlag(absl::StrCat("--dt: the median time step of ", args.input, " is ", *recording->median_step,
                                     " s, not in (0, ", kMaxDtS, "]; give --dt"));
       }
-      args.dt = *recording->median_step;
-    } else {
-      args.dt = sgan_dt;
+      setup->dt = *recording->median_step;
     }
-    if (args.oracle_goals) selection.goals = recording->last_positions;
+    if (args.oracle_goals) setup->selection.goals = recording->last_positions;
     reader->source = std::make_unique<RecordingSource>(std::move(recording->frames));
   } else if (args.input == "-") {
     reader->source = std::make_unique<JsonLinesSource>(&std::cin, "<stdin>");
@@ -347,9 +362,22 @@ int Main(int argc, char** argv) {
     if (!*reader->file) return BadFlag(absl::StrCat("--input: cannot open '", args.input, "'"));
     reader->source = std::make_unique<JsonLinesSource>(reader->file.get(), args.input);
   }
-  for (const auto& [id, goal] : given_goals) selection.goals[id] = goal;
-  session.dt = *args.dt;
+  for (const auto& [id, goal] : setup->given_goals) setup->selection.goals[id] = goal;
+  return std::nullopt;
+}
 
+int Main(int argc, char** argv) {
+  Args args;
+  Setup setup;
+  SessionSpec session;
+  auto reader = std::make_shared<Reader>();
+  if (std::optional<int> exit = ParseCommandLine(argc, argv, &args)) return *exit;
+  if (std::optional<int> exit = CheckFlags(args, &setup)) return *exit;
+  if (std::optional<int> exit = ConfigureSession(args, &session)) return *exit;
+  if (std::optional<int> exit = OpenSource(args, &setup, reader.get())) return *exit;
+  session.dt = setup.dt;
+
+  // Phase 5, the run: the reader thread feeds the queue, this thread answers it in order.
   std::ofstream out_file;
   if (!args.out.empty()) {
     out_file.open(args.out, std::ios::out | std::ios::trunc);
@@ -358,7 +386,8 @@ int Main(int argc, char** argv) {
   signal(SIGPIPE, SIG_IGN);  // a closed stdout shows up as a failed write
   OutputWriter writer(args.out.empty() ? &std::cout : &out_file, args.predictor);
 
-  BridgeOptions options{.session = std::move(session), .selection = std::move(selection), .max_steps = args.max_steps};
+  BridgeOptions options{
+      .session = std::move(session), .selection = std::move(setup.selection), .max_steps = args.max_steps};
   std::thread reader_thread([reader] { reader->Run(); });
   const absl::Status status = RunBridge(options, &reader->queue, &writer);
   // Done with the input before its end (--max-steps or a fatal error): do not wait for stdin.
