@@ -5,6 +5,7 @@
 #include <memory>
 #include <mutex>
 #include <thread>
+#include <variant>
 
 #include "absl/strings/str_cat.h"
 #include "clients/bench/policies.h"
@@ -73,6 +74,14 @@ absl::StatusOr<RunParts> LocalRunParts(const RunPartsRequest& request) {
   return parts;
 }
 
+void SetScriptedHumanNoise(env::ScenarioSpec& scenario, double sigma) {
+  for (env::RoundSpec& round : scenario.rounds) {
+    for (env::HumanBehaviorSpec& h : round.humans) {
+      if (!std::holds_alternative<env::SocialForceBehaviorParams>(h.model)) h.noise_std = sigma;
+    }
+  }
+}
+
 PredictorConfig PredictorConfigFor(const env::ScenarioSpec& scenario, const PredictorConfig& base) {
   PredictorConfig config = base;
   std::vector<BehaviourParams> priors;
@@ -87,6 +96,10 @@ PredictorConfig PredictorConfigFor(const env::ScenarioSpec& scenario, const Pred
 absl::StatusOr<std::vector<RunResult>> RunExperiment(const ExperimentConfig& config, const ProgressFn& progress) {
   if (config.seeds < 1) return absl::InvalidArgumentError("--seeds must be >= 1");
   if (config.jobs < 1) return absl::InvalidArgumentError("--jobs must be >= 1");
+  if (config.human_noise && !(*config.human_noise >= 0.0 && *config.human_noise <= kMaxHumanNoise)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--human-noise ", *config.human_noise, ": must be in [0, ", kMaxHumanNoise, "] m"));
+  }
   if (config.predictors.empty()) return absl::InvalidArgumentError("--predictors: none given");
   for (const std::string& p : config.predictors) {
     bool known = p == "none";
@@ -104,6 +117,7 @@ absl::StatusOr<std::vector<RunResult>> RunExperiment(const ExperimentConfig& con
   for (const std::string& name : config.scenarios) {
     absl::StatusOr<env::ScenarioSpec> s = env::LoadScenario(name);
     if (!s.ok()) return s.status();
+    if (config.human_noise) SetScriptedHumanNoise(*s, *config.human_noise);
     const int available = static_cast<int>(s->rounds.size());
     if (config.rounds > available) {
       return absl::InvalidArgumentError(

@@ -4,11 +4,18 @@
 // sees an identical world: the same scenario, the same seed, hence the same human scripts.
 // Runs are independent and may execute in parallel; results come back in a fixed order
 // (scenario, then predictor, then seed), so the output does not depend on `jobs`.
+//
+// Noisy humans (ExperimentConfig::human_noise, atom-bench --human-noise σ): every scripted
+// human (scripted_path and doorway models) of every round gets the scenario field noise_std = σ,
+// i.e. independent N(0, σ²) offsets per axis of each scripted point, drawn from the Env's seeded
+// generator (env/behavior.h); social-force humans keep theirs. The seed of a run then picks the
+// humans' noise, so K seeds are K different worlds and the summaries' intervals are over them.
 #pragma once
 
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -52,6 +59,7 @@ struct ExperimentConfig {
   int rounds = 0;                // 0 = all of the scenario's rounds
   int horizon = 10;              // predicted steps
   int jobs = 1;                  // runs in parallel
+  std::optional<double> human_noise;  // σ (m) for every scripted human; unset: the scenario's own
   PredictorConfig predictor_config;  // the scenario's belief priors are filled in per run
   RunPartsFactory make_parts;        // null: LocalRunParts
 };
@@ -70,6 +78,12 @@ using ProgressFn = std::function<void(const RunLabels& labels, const RoundResult
 // Loads the scenarios and validates the config (unknown names → InvalidArgument) before
 // anything runs.
 absl::StatusOr<std::vector<RunResult>> RunExperiment(const ExperimentConfig& config, const ProgressFn& progress);
+
+// The largest --human-noise accepted (m per axis): beyond it a scripted point jumps by metres.
+inline constexpr double kMaxHumanNoise = 1.0;
+
+// Sets noise_std = sigma on every scripted_path and doorway human of every round of `scenario`.
+void SetScriptedHumanNoise(env::ScenarioSpec& scenario, double sigma);
 
 // The predictor config of one scenario: `base` with the scenario's belief priors as the AToM
 // prior (when every agent has one).
