@@ -56,9 +56,48 @@ nlohmann::json MeanCi(const std::vector<double>& values) {
   return out;
 }
 
+// `stats` with "min": the smallest finite value (null if none).
+nlohmann::json WithMin(nlohmann::json stats, const std::vector<double>& values) {
+  double low = std::numeric_limits<double>::infinity();
+  for (double x : values) {
+    if (std::isfinite(x)) low = std::min(low, x);
+  }
+  stats["min"] = Number(low);
+  return stats;
+}
+
 double Value(const nlohmann::json& j, const char* key) {
   return j.contains(key) && j[key].contains("mean") && j[key]["mean"].is_number() ? j[key]["mean"].get<double>() : kNaN;
 }
+
+// A mean over seeds and its 95% half-width (NaN with one seed).
+struct Estimate {
+  double mean = kNaN;
+  double ci95 = kNaN;
+};
+
+Estimate EstimateOf(const nlohmann::json& p, const char* key) {
+  Estimate e;
+  e.mean = Value(p, key);
+  if (p.contains(key) && p[key].contains("ci95") && p[key]["ci95"].is_number()) e.ci95 = p[key]["ci95"].get<double>();
+  return e;
+}
+
+std::string Show(const Estimate& e) {
+  return std::isfinite(e.ci95) ? absl::StrFormat("%.3f±%.3f", e.mean, e.ci95) : absl::StrFormat("%.3f", e.mean);
+}
+
+// "a < b". With intervals (two seeds or more) the claim is read on them: it holds when a's 95%
+// interval lies wholly below b's (conservative: disjoint intervals of two means imply a difference
+// well past the 5% level), and otherwise only on the means.
+const char* LessVerdict(const Estimate& a, const Estimate& b) {
+  if (!(a.mean < b.mean)) return "DOES NOT HOLD";
+  if (!std::isfinite(a.ci95) || !std::isfinite(b.ci95)) return "holds";
+  return a.mean + a.ci95 < b.mean - b.ci95 ? "holds (95% intervals apart)"
+                                           : "holds on the means only (95% intervals overlap)";
+}
+
+int Seeds(const nlohmann::json& p) { return p.contains("seeds") && p["seeds"].is_number() ? p["seeds"].get<int>() : 1; }
 
 struct RunStats {
   double ade, fde, belief_ade, detour, time_to_goal, min_dist, collisions, ade_first3, ade_last3;
@@ -145,7 +184,7 @@ nlohmann::json Summarize(const std::vector<RunResult>& runs) {
                            {"ade", MeanCi(a)},
                            {"belief_ade", MeanCi(b)},
                            {"detour", MeanCi(d)},
-                           {"min_dist", MeanCi(m)},
+                           {"min_dist", WithMin(MeanCi(m), m)},
                            {"time_to_goal", MeanCi(t)},
                            {"collisions", MeanCi(c)},
                            {"reached", MeanCi(reached)}});
@@ -158,11 +197,12 @@ nlohmann::json Summarize(const std::vector<RunResult>& runs) {
 
 std::string ComparisonTable(const nlohmann::json& summary) {
   std::string out;
-  auto cell = [](const nlohmann::json& p, const char* key, const char* fmt) {
+  // The interval at the value's precision (an ADE of 0.221±0.008 must not read ±0.01).
+  auto cell = [](const nlohmann::json& p, const char* key, int decimals) {
     const double v = Value(p, key);
     if (!std::isfinite(v)) return std::string("-");
-    std::string s = absl::StrFormat(fmt, v);
-    if (p[key]["ci95"].is_number()) s += absl::StrFormat("±%.2f", p[key]["ci95"].get<double>());
+    std::string s = absl::StrFormat("%.*f", decimals, v);
+    if (p[key]["ci95"].is_number()) s += absl::StrFormat("±%.*f", decimals, p[key]["ci95"].get<double>());
     return s;
   };
   for (const auto& [scenario, predictors] : summary["scenarios"].items()) {
@@ -175,10 +215,9 @@ std::string ComparisonTable(const nlohmann::json& summary) {
                                     ? absl::StrFormat("%.3f→%.3f", Value(p, "ade_first3"), Value(p, "ade_last3"))
                                     : "-";
       absl::StrAppend(&out, absl::StrFormat("  %-12s %-12s %-12s %-12s %-16s %-12s %-12s %-12s %s\n", predictor,
-                                            cell(p, "ade", "%.3f"), cell(p, "fde", "%.3f"),
-                                            cell(p, "belief_ade", "%.3f"), trend, cell(p, "detour", "%.3f"),
-                                            cell(p, "min_dist", "%.3f"), cell(p, "time_to_goal", "%.1f"),
-                                            cell(p, "collisions", "%.1f")));
+                                            cell(p, "ade", 3), cell(p, "fde", 3), cell(p, "belief_ade", 3), trend,
+                                            cell(p, "detour", 3), cell(p, "min_dist", 3), cell(p, "time_to_goal", 1),
+                                            cell(p, "collisions", 1)));
     }
   }
   return out;
@@ -191,20 +230,25 @@ std::string ClaimsReport(const nlohmann::json& summary) {
   for (const char* scenario : {"exchange", "corridor"}) {
     if (!s.contains(scenario) || !s[scenario].contains("atom")) continue;
     const nlohmann::json& sc = s[scenario];
-    const double atom_ade = Value(sc["atom"], "ade");
+    const Estimate atom_ade = EstimateOf(sc["atom"], "ade");
     for (const char* other : {"cv", "sf", "game_static"}) {
       if (!sc.contains(other)) continue;
-      const double v = Value(sc[other], "ade");
-      absl::StrAppend(&out, absl::StrFormat("%-9s AToM mean ADE %.3f < %s %.3f: %s\n", scenario, atom_ade, other, v,
-                                            verdict(atom_ade < v)));
+      const Estimate v = EstimateOf(sc[other], "ade");
+      absl::StrAppend(&out, absl::StrFormat("%-9s AToM mean ADE %s < %s %s: %s\n", scenario, Show(atom_ade), other,
+                                            Show(v), LessVerdict(atom_ade, v)));
     }
-    const double first = Value(sc["atom"], "ade_first3"), last = Value(sc["atom"], "ade_last3");
-    absl::StrAppend(&out, absl::StrFormat("%-9s AToM ADE last 3 rounds %.3f < first 3 %.3f: %s\n", scenario, last,
-                                          first, verdict(last < first)));
+    const Estimate first = EstimateOf(sc["atom"], "ade_first3"), last = EstimateOf(sc["atom"], "ade_last3");
+    absl::StrAppend(&out, absl::StrFormat("%-9s AToM ADE last 3 rounds %s < first 3 %s: %s\n", scenario, Show(last),
+                                          Show(first), LessVerdict(last, first)));
+    // Over seeds: the closest approach of any seed (with one seed, the per-round value).
     double worst = std::numeric_limits<double>::infinity();
-    for (const nlohmann::json& r : sc["atom"]["rounds"]) worst = std::min(worst, r["min_dist"]["mean"].get<double>());
-    absl::StrAppend(&out, absl::StrFormat("%-9s AToM min distance >= 0.5 m in every round (worst %.3f): %s\n",
-                                          scenario, worst, verdict(worst >= 0.5)));
+    for (const nlohmann::json& r : sc["atom"]["rounds"]) {
+      const nlohmann::json& m = r["min_dist"];
+      worst = std::min(worst, (m.contains("min") ? m["min"] : m["mean"]).get<double>());
+    }
+    absl::StrAppend(&out, absl::StrFormat("%-9s AToM min distance >= 0.5 m in every round%s (worst %.3f): %s\n",
+                                          scenario, Seeds(sc["atom"]) > 1 ? " and seed" : "", worst,
+                                          verdict(worst >= 0.5)));
   }
   if (s.contains("doorway")) {
     const nlohmann::json& sc = s["doorway"];
@@ -215,10 +259,14 @@ std::string ClaimsReport(const nlohmann::json& summary) {
         if (r["collisions"]["mean"].get<double>() > 0) absl::StrAppend(&collided, collided.empty() ? "" : ",", r["round"].get<int>());
       }
       const double collisions = Value(p, "collisions");
-      absl::StrAppend(&out, absl::StrFormat("doorway   %-11s collisions %.0f (rounds: %s); time to goal per round [s]: %s\n",
-                                            predictor, collisions, collided.empty() ? "none" : collided, ttg));
+      const int seeds = Seeds(p);
+      absl::StrAppend(&out, absl::StrFormat("doorway   %-11s collisions %g%s (rounds: %s); time to goal per round [s]%s: "
+                                            "%s\n", predictor, collisions, seeds > 1 ? " per run" : "",
+                                            collided.empty() ? "none" : collided, seeds > 1 ? ", mean" : "", ttg));
       if (predictor == "atom") {
-        absl::StrAppend(&out, absl::StrFormat("doorway   no collision with AToM: %s\n", verdict(collisions == 0)));
+        absl::StrAppend(&out, absl::StrFormat("doorway   no collision with AToM%s: %s\n",
+                                              seeds > 1 ? absl::StrCat(" in any of ", seeds, " seeds") : "",
+                                              verdict(collisions == 0)));
       }
     }
   }

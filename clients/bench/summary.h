@@ -5,7 +5,8 @@
 // minimum of min_dist; the sum of collisions; the mean ADE of the first three and of the last
 // three rounds (does the predictor learn?). Per (scenario, predictor), over seeds: the mean and
 // the 95% confidence half-width t_{0.975, K−1}·s/√K of each of those (null for K = 1), and the
-// same per round (the curves of the paper's figures).
+// same per round (the curves of the paper's figures), the per-round min_dist also with its
+// minimum over seeds ("min").
 //
 // Claims (paper §IV, issue "What must be shown"):
 //   exchange, corridor  AToM's mean ADE is below CV's, SF's and game_static's; AToM's ADE over the
@@ -13,6 +14,10 @@
 //                       stays ≥ the collision distance in every round;
 //   doorway             no collision with AToM (SF's collisions and both time-to-goal series are
 //                       reported).
+// With two seeds or more (noisy humans, atom-bench --human-noise) the comparisons are read on the
+// 95% intervals: "holds (95% intervals apart)" when the smaller side's interval lies wholly below
+// the other's, "holds on the means only" when the means are ordered but the intervals overlap; the
+// minimum distance is the worst over rounds and seeds, collisions are counted over every seed.
 #pragma once
 
 #include <string>
