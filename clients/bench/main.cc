@@ -4,6 +4,7 @@
 //
 //   atom-bench --scenario exchange|corridor|doorway|all|PATH [--predictors atom,game_static,cv,sf]
 //              [--planner sampling_mpc|go_to_goal|mlp [--mlp-weights FILE]] [--seeds K] [--seed S] [--rounds N] [--jobs J]
+//              [--human-noise SIGMA]
 //              [--out DIR] [--no-plots] [--server ADDR [--auth-token-file F] [--tls-ca F]]
 //              [--render DIR [--render-rounds first,middle,last] [--render-width PX]]
 //   atom-bench --dataset DIR [--predictors cv,sf,atom] [--goals heading,track_end]
@@ -16,6 +17,9 @@
 // `/usr/bin/python3 SCRIPT STAGING_DIR` without a shell) — replacing the previous run's files as
 // one set, listed in DIR/manifest.json (the rule: clients/bench/output_dir.h). --server runs the same loop through atomd's services (the metrics are
 // byte-identical); --render draws the frames of chosen rounds (clients/bench/render_frames.h).
+// --human-noise σ puts position noise of σ m per axis on every scripted human's every step (the
+// scenario field noise_std; clients/bench/experiment.h), so each of the --seeds K is another
+// world and the summary's 95% intervals, and the claims read on them, are over K noisy worlds.
 // --planner mlp runs a trained policy (clients/python/examples/train_ppo.py exports it;
 // clients/bench/mlp_policy.h) with the predictor its weights name ("none" if it was trained
 // without predictions).
@@ -39,6 +43,7 @@
 #include <map>
 #include <set>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -130,6 +135,7 @@ struct Args {
   std::string render;
   std::string render_rounds = "first,middle,last";
   int render_width = 640;
+  std::optional<double> human_noise;
   std::vector<std::string> command;  // argv, for the manifest
 };
 
@@ -267,6 +273,7 @@ int RunClosedLoop(const Args& args) {
   config.first_seed = args.seed;
   config.rounds = args.rounds;
   config.jobs = args.jobs;
+  config.human_noise = args.human_noise;
   absl::StatusOr<DynamicsKind> dynamics = ParseDynamicsKind(args.dynamics);
   if (!dynamics.ok()) {
     std::cerr << "atom-bench: --dynamics: " << dynamics.status().message() << "\n";
@@ -351,10 +358,14 @@ int RunClosedLoop(const Args& args) {
       if (run.labels.seed == args.seed) absl::StrAppend(&table, TableRow(run.labels, round));
     }
   }
-  const nlohmann::json summary = Summarize(*runs);
+  nlohmann::json summary = Summarize(*runs);
+  if (args.human_noise) summary["human_noise"] = *args.human_noise;
+  const std::string noise =
+      args.human_noise ? absl::StrFormat(", scripted humans' position noise σ = %g m", *args.human_noise) : "";
   std::cout << "Per round (seed " << args.seed << "):\n"
             << table << "(* = goal not reached: time to goal is the round's duration)\n"
-            << "\nComparison (mean ± 95% CI over " << args.seeds << " seed" << (args.seeds == 1 ? "" : "s") << "):"
+            << "\nComparison (mean ± 95% CI over " << args.seeds << " seed" << (args.seeds == 1 ? "" : "s") << noise
+            << "):"
             << ComparisonTable(summary) << "\nClaims of the paper:\n"
             << ClaimsReport(summary);
 
@@ -428,6 +439,10 @@ int Main(int argc, char** argv) {
   app.add_option("--seed", args.seed, "first run seed (each round derives its own)")
       ->check(atom::bench::Unsigned())
       ->capture_default_str();
+  double human_noise = 0.0;
+  app.add_option("--human-noise", human_noise,
+                 "position noise (m per axis, every step) of every scripted human; with --seeds K: K noisy worlds")
+      ->check(FiniteIn(0.0, atom::bench::kMaxHumanNoise, /*low_open=*/false));
   app.add_option("--rounds", args.rounds, "rounds per run from round 1 (default: all)")
       ->check(CLI::Range(0, atom::bench::kMaxRounds));
   app.add_option("--jobs", args.jobs, "runs (or dataset windows) in parallel")->check(CLI::Range(1, 64))->capture_default_str();
@@ -461,9 +476,15 @@ int Main(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   args.predictors_given = app.count("--predictors") > 0;
+  if (app.count("--human-noise") > 0) args.human_noise = human_noise;
   if (args.seed > std::numeric_limits<std::uint64_t>::max() - static_cast<std::uint64_t>(args.seeds - 1)) {
     std::cerr << "atom-bench: --seed " << args.seed << " with --seeds " << args.seeds
               << ": the last seed would exceed 2^64 - 1\n";
+    return 2;
+  }
+  // atomd builds a built-in scenario from its own embedded copy, without the noise.
+  if (args.human_noise && !args.server.empty()) {
+    std::cerr << "atom-bench: --human-noise runs in process only, not with --server\n";
     return 2;
   }
   if (args.out.empty()) {
@@ -471,8 +492,8 @@ int Main(int argc, char** argv) {
     return 2;
   }
   if (!args.dataset.empty()) {
-    if (!args.server.empty() || !args.render.empty()) {
-      std::cerr << "atom-bench: --server and --render apply to the closed loop, not to --dataset\n";
+    if (!args.server.empty() || !args.render.empty() || args.human_noise) {
+      std::cerr << "atom-bench: --server, --render and --human-noise apply to the closed loop, not to --dataset\n";
       return 2;
     }
     const bool predictors_given = app.count("--predictors") > 0;
