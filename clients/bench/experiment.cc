@@ -32,7 +32,7 @@ absl::StatusOr<RunResult> RunOne(const std::string& source, const env::ScenarioS
   const auto start = std::chrono::steady_clock::now();
   const RunPartsRequest request{source, &scenario, job.predictor,
                                 PredictorConfigFor(scenario, config.predictor_config), config.planner,
-                                config.horizon};
+                                config.horizon, config.human_noise};
   absl::StatusOr<RunParts> parts = config.make_parts ? config.make_parts(request) : LocalRunParts(request);
   if (!parts.ok()) return parts.status();
   env::EnvInterface& env = *parts->env;

@@ -44,6 +44,7 @@ struct RunPartsRequest {
   PredictorConfig predictor_config;             // with the scenario's belief priors filled in
   std::string planner;
   int horizon = 10;
+  std::optional<double> human_noise;  // as ExperimentConfig::human_noise (`scenario` has it applied)
 };
 
 using RunPartsFactory = std::function<absl::StatusOr<RunParts>(const RunPartsRequest&)>;

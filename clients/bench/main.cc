@@ -482,11 +482,6 @@ int Main(int argc, char** argv) {
               << ": the last seed would exceed 2^64 - 1\n";
     return 2;
   }
-  // atomd builds a built-in scenario from its own embedded copy, without the noise.
-  if (args.human_noise && !args.server.empty()) {
-    std::cerr << "atom-bench: --human-noise runs in process only, not with --server\n";
-    return 2;
-  }
   if (args.out.empty()) {
     std::cerr << "atom-bench: --out: empty; give an output folder\n";
     return 2;

@@ -1,7 +1,11 @@
 #include "clients/bench/remote_parts.h"
 
+#include <optional>
 #include <string>
+#include <string_view>
 #include <utility>
+
+#include <google/protobuf/text_format.h>
 
 #include "absl/strings/str_cat.h"
 #include "clients/bench/policies.h"
@@ -15,23 +19,39 @@ namespace {
 
 constexpr char kClientLabel[] = "atom-bench";
 
-// A built-in scenario goes by name (the server embeds the same files); a path is sent inline.
-absl::StatusOr<v1::CreateEnvRequest> CreateEnvRequestFor(const std::string& source) {
+bool IsScripted(v1::HumanBehavior::ModelCase model) {
+  return model == v1::HumanBehavior::kScriptedPath || model == v1::HumanBehavior::kDoorway;
+}
+
+// A built-in scenario goes by name (the server embeds the same files); a path is sent inline; a
+// noisy one as a message with the noise set.
+absl::StatusOr<v1::CreateEnvRequest> CreateEnvRequestFor(const std::string& source,
+                                                         std::optional<double> human_noise) {
   v1::CreateEnvRequest request;
   request.set_client_label(kClientLabel);
-  if (env::BuiltinScenarioText(source).ok()) {
+  const absl::StatusOr<std::string_view> builtin = env::BuiltinScenarioText(source);
+  if (builtin.ok() && !human_noise) {
     request.set_name(source);
     return request;
   }
-  absl::StatusOr<std::string> text = client::ReadTextFile(source);
+  absl::StatusOr<std::string> text = builtin.ok() ? std::string(*builtin) : client::ReadTextFile(source);
   if (!text.ok()) return text.status();
-  request.set_scenario_text(*std::move(text));
+  if (!human_noise) {
+    request.set_scenario_text(*std::move(text));
+    return request;
+  }
+  v1::Scenario message;  // the run loaded the same text: it parses
+  if (!google::protobuf::TextFormat::ParseFromString(*text, &message)) {
+    return absl::InvalidArgumentError(absl::StrCat(source, ": not a scenario in text format"));
+  }
+  SetScriptedHumanNoise(message, *human_noise);
+  *request.mutable_scenario_message() = std::move(message);
   return request;
 }
 
 absl::StatusOr<RunParts> MakeRemoteParts(const std::shared_ptr<client::Connection>& connection,
                                          const RunPartsRequest& request) {
-  absl::StatusOr<v1::CreateEnvRequest> create = CreateEnvRequestFor(request.scenario_source);
+  absl::StatusOr<v1::CreateEnvRequest> create = CreateEnvRequestFor(request.scenario_source, request.human_noise);
   if (!create.ok()) return create.status();
   absl::StatusOr<std::unique_ptr<client::RemoteEnv>> env = client::RemoteEnv::Create(connection, *create);
   if (!env.ok()) return env.status();
@@ -58,6 +78,34 @@ absl::StatusOr<RunParts> MakeRemoteParts(const std::shared_ptr<client::Connectio
 }
 
 }  // namespace
+
+void SetScriptedHumanNoise(v1::Scenario& scenario, double sigma) {
+  // The round entries first, against the defaults as they were: an entry without noise_std of
+  // its own inherits its default's (env/scenario_loader.cc, Merge).
+  for (v1::Round& round : *scenario.mutable_rounds()) {
+    for (v1::HumanBehavior& entry : *round.mutable_humans()) {
+      const v1::Agent* agent = nullptr;
+      for (const v1::Agent& a : scenario.agents()) {
+        if (a.name() == entry.agent()) agent = &a;
+      }
+      const bool has_default = agent != nullptr && agent->has_default_behavior();
+      const v1::HumanBehavior::ModelCase model =
+          entry.model_case() != v1::HumanBehavior::MODEL_NOT_SET || !has_default
+              ? entry.model_case()
+              : agent->default_behavior().model_case();
+      if (IsScripted(model)) {
+        entry.set_noise_std(sigma);
+      } else if (!entry.has_noise_std() && has_default && agent->default_behavior().has_noise_std()) {
+        entry.set_noise_std(agent->default_behavior().noise_std());
+      }
+    }
+  }
+  for (v1::Agent& agent : *scenario.mutable_agents()) {
+    if (agent.has_default_behavior() && IsScripted(agent.default_behavior().model_case())) {
+      agent.mutable_default_behavior()->set_noise_std(sigma);
+    }
+  }
+}
 
 RunPartsFactory RemoteRunParts(std::shared_ptr<client::Connection> connection) {
   return [connection = std::move(connection)](const RunPartsRequest& request) {

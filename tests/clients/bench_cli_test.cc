@@ -271,7 +271,6 @@ TEST_F(BenchCliTest, EveryOutOfRangeNumberIsAFlagErrorNamingTheFlag) {
       {{"--human-noise", "nan"}, "--human-noise"},
       {{"--human-noise", "inf"}, "--human-noise"},
       {{"--human-noise", "1.5"}, "--human-noise"},
-      {{"--human-noise", "0.05", "--server", "localhost:1"}, "--human-noise"},
       {{"--dataset", "/nonexistent", "--human-noise", "0.05"}, "--human-noise"},
       {{"--rounds", "-1"}, "--rounds"},
       {{"--rounds", "nan"}, "--rounds"},

@@ -1,13 +1,15 @@
 // atom-bench --server and --render: the closed loop run through atomd's three services writes
 // byte-identical metrics.csv and episodes.jsonl to the in-process run (the library path, and the
 // real atom-bench binary against a real loopback server), and --render writes one decodable
-// PNG per knot of the chosen rounds.
+// PNG per knot of the chosen rounds. With --human-noise the noisy runs are byte-identical too.
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <variant>
 
+#include <google/protobuf/text_format.h>
 #include <gtest/gtest.h>
 
 #include "absl/strings/str_cat.h"
@@ -80,6 +82,60 @@ TEST_F(BenchServerTest, RemoteRunOfAScenarioFileSendsItInline) {
   absl::StatusOr<std::vector<RunResult>> remote = RunExperiment(config, nullptr);
   ASSERT_TRUE(remote.ok()) << remote.status();
   EXPECT_EQ(Csv(*local), Csv(*remote));
+}
+
+// --human-noise through the server: the scenario goes as a message with the noise set.
+TEST_F(BenchServerTest, ANoisyRemoteExperimentEqualsTheNoisyInProcessOne) {
+  ExperimentConfig config;
+  config.scenarios = {"exchange", "doorway"};
+  config.predictors = {"atom", "cv"};
+  config.rounds = 2;
+  config.seeds = 2;
+  config.jobs = 2;
+  absl::StatusOr<std::vector<RunResult>> quiet = RunExperiment(config, nullptr);
+  ASSERT_TRUE(quiet.ok()) << quiet.status();
+  config.human_noise = 0.05;
+  absl::StatusOr<std::vector<RunResult>> local = RunExperiment(config, nullptr);
+  ASSERT_TRUE(local.ok()) << local.status();
+  config.make_parts = RemoteRunParts(server_->Connect());
+  absl::StatusOr<std::vector<RunResult>> remote = RunExperiment(config, nullptr);
+  ASSERT_TRUE(remote.ok()) << remote.status();
+  ASSERT_EQ(local->size(), 8u);
+  EXPECT_NE(Csv(*quiet), Csv(*local)) << "the noise changes the runs";
+  EXPECT_EQ(Csv(*local), Csv(*remote));
+  EXPECT_EQ(Episodes(*local), Episodes(*remote));
+}
+
+// The message-level noise gives the loaded scenario the spec-level one gives, also where a
+// round's entry changes the model of the agent's default and inherits its noise_std.
+TEST(ScriptedHumanNoiseMessage, LoadsAsTheSpecLevelNoise) {
+  for (const std::string& name : env::BuiltinScenarioNames()) {
+    SCOPED_TRACE(name);
+    v1::Scenario message;
+    ASSERT_TRUE(google::protobuf::TextFormat::ParseFromString(std::string(*env::BuiltinScenarioText(name)), &message));
+    if (name == "exchange") {  // round 2: a social-force human inheriting the default's noise_std
+      message.mutable_agents(0)->mutable_default_behavior()->set_noise_std(0.02);
+      ASSERT_EQ(message.agents(0).name(), message.rounds(1).humans(0).agent());
+      message.mutable_rounds(1)->mutable_humans(0)->mutable_social_force()->set_preferred_speed(1.0);
+      message.mutable_rounds(1)->set_max_steps(30);
+    }
+    env::ScenarioSpec expected = env::ScenarioFromProto(message).value();
+    SetScriptedHumanNoise(expected, 0.05);
+    SetScriptedHumanNoise(message, 0.05);
+    const env::ScenarioSpec got = env::ScenarioFromProto(message).value();
+    ASSERT_EQ(got.rounds.size(), expected.rounds.size());
+    int social = 0;
+    for (size_t r = 0; r < got.rounds.size(); ++r) {
+      ASSERT_EQ(got.rounds[r].humans.size(), expected.rounds[r].humans.size());
+      for (size_t h = 0; h < got.rounds[r].humans.size(); ++h) {
+        EXPECT_EQ(got.rounds[r].humans[h].noise_std, expected.rounds[r].humans[h].noise_std) << r << " " << h;
+        const bool force = std::holds_alternative<env::SocialForceBehaviorParams>(got.rounds[r].humans[h].model);
+        social += force;
+        EXPECT_EQ(got.rounds[r].humans[h].noise_std, force ? 0.02 : 0.05) << r << " " << h;
+      }
+    }
+    EXPECT_EQ(social, name == "exchange" ? 1 : 0);
+  }
 }
 
 TEST_F(BenchServerTest, CheckServerReportsAnUnreachableAddress) {
