@@ -6,6 +6,7 @@
 #   deploy/install-deps.sh train    CPU PyTorch for ./run train and the PPO smoke test of ./run test
 #   deploy/install-deps.sh image    the container tools of ./run image / image-check
 #   deploy/install-deps.sh sanitize clang with its sanitizer and libFuzzer runtimes (./run sanitize, ./run fuzz)
+#   deploy/install-deps.sh lint     clang-format and clang-tidy (the format check of ./run test, ./run format, ./run tidy)
 set -euo pipefail
 
 set_name=${1:-build}
@@ -14,7 +15,8 @@ case "$set_name" in
   train) ;;
   image) ;;
   sanitize) ;;
-  *) echo "install-deps: unknown package set '$set_name' (build, train, image or sanitize)" >&2; exit 2 ;;
+  lint) ;;
+  *) echo "install-deps: unknown package set '$set_name' (build, train, image, sanitize or lint)" >&2; exit 2 ;;
 esac
 
 build_packages=(
@@ -51,11 +53,17 @@ sanitize_packages=(
   clang libclang-rt-14-dev llvm
 )
 
+lint_packages=(
+  # .clang-format and .clang-tidy at the repository's root
+  clang-format clang-tidy
+)
+
 case "$set_name" in
   build) packages=("${build_packages[@]}") ;;
   train) packages=("${train_packages[@]}") ;;
   image) packages=("${image_packages[@]}") ;;
   sanitize) packages=("${sanitize_packages[@]}") ;;
+  lint) packages=("${lint_packages[@]}") ;;
 esac
 
 missing=()
