@@ -1,37 +1,116 @@
 #include "atom/predictors.h"
 
+#include <algorithm>
+
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "atom/cv_predictor.h"
+#include "atom/dynamics.h"
 
 namespace atom {
+namespace {
+
+template <typename T>
+absl::StatusOr<std::unique_ptr<Predictor>> Upcast(absl::StatusOr<std::unique_ptr<T>> p) {
+  if (!p.ok()) return p.status();
+  return std::unique_ptr<Predictor>(*std::move(p));
+}
+
+AtomPredictorParams GameParams(const PredictorConfig& config, bool adapt) {
+  AtomPredictorParams params = config.atom;
+  params.adapt = adapt;
+  return params;
+}
+
+// Measured: the iterative-LQ workspaces hold a few joint-state matrices per player and knot
+// (16 single-integrator agents over 200 steps: 93 MB per solver). One solver predicts; a θ
+// filter has one more per thread for the sigma points.
+std::int64_t GameSessionBytes(const SceneSpec& scene, const PredictorConfig& config, bool adapt) {
+  const std::int64_t n = scene.num_agents();
+  const std::int64_t knots = scene.horizon + 1;
+  const std::int64_t joint = n * StateDim(config.atom.dynamics);
+  const std::int64_t solvers = 1 + (adapt ? std::max(1, config.atom.threads) : 0);
+  return solvers * 32 * n * knots * joint * joint + (64 << 10);
+}
+
+// cv and sf: a few vectors per agent and knot.
+std::int64_t LightSessionBytes(const SceneSpec& scene, const PredictorConfig&) {
+  const std::int64_t n = scene.num_agents();
+  return (64 << 10) + 64 * n * n * (scene.horizon + 1);
+}
+
+std::vector<PredictorEntry> MakeRegistry() {
+  std::vector<PredictorEntry> r;
+  r.push_back({
+      .kind = "atom",
+      .summary = "AToM: the human's game with theta = [max speed, preferred distance] filtered by a UKF",
+      .has_theta = true,
+      .adapts_theta = true,
+      .robot_is_belief = true,
+      .goal_driven = true,
+      .make = [](const SceneSpec& s, const PredictorConfig& c) { return Upcast(AtomPredictor::Create(s, GameParams(c, true))); },
+      .session_bytes = [](const SceneSpec& s, const PredictorConfig& c) { return GameSessionBytes(s, c, true); },
+      .observe_cost = [](const SceneSpec& s, const PredictorConfig& c) {
+        return EstimateAtomObserveCost(s, GameParams(c, true));
+      },
+  });
+  r.push_back({
+      .kind = "game_static",
+      .summary = "the same game with theta frozen at its prior (the ablation)",
+      .has_theta = true,
+      .robot_is_belief = true,
+      .goal_driven = true,
+      .make = [](const SceneSpec& s, const PredictorConfig& c) { return Upcast(AtomPredictor::Create(s, GameParams(c, false))); },
+      .session_bytes = [](const SceneSpec& s, const PredictorConfig& c) { return GameSessionBytes(s, c, false); },
+      .observe_cost = [](const SceneSpec& s, const PredictorConfig& c) {
+        return EstimateAtomObserveCost(s, GameParams(c, false));
+      },
+  });
+  r.push_back({
+      .kind = "cv",
+      .summary = "constant velocity",
+      .make = [](const SceneSpec& s, const PredictorConfig&) { return Upcast(CvPredictor::Create(s)); },
+      .session_bytes = LightSessionBytes,
+  });
+  r.push_back({
+      .kind = "sf",
+      .summary = "Helbing-Molnar social force towards the known goals",
+      .goal_driven = true,
+      .make = [](const SceneSpec& s, const PredictorConfig& c) { return Upcast(SfPredictor::Create(s, c.sf)); },
+      .session_bytes = LightSessionBytes,
+  });
+  return r;
+}
+
+}  // namespace
+
+const std::vector<PredictorEntry>& Predictors() {
+  static const std::vector<PredictorEntry> registry = MakeRegistry();
+  return registry;
+}
+
+absl::StatusOr<const PredictorEntry*> FindPredictor(std::string_view kind) {
+  for (const PredictorEntry& e : Predictors()) {
+    if (e.kind == kind) return &e;
+  }
+  return absl::InvalidArgumentError(
+      absl::StrCat("unknown predictor '", std::string(kind), "' (", absl::StrJoin(PredictorKinds(), ", "), ")"));
+}
 
 const std::vector<std::string>& PredictorKinds() {
-  static const std::vector<std::string> kinds = {"atom", "game_static", "cv", "sf"};
+  static const std::vector<std::string> kinds = [] {
+    std::vector<std::string> k;
+    for (const PredictorEntry& e : Predictors()) k.push_back(e.kind);
+    return k;
+  }();
   return kinds;
 }
 
 absl::StatusOr<std::unique_ptr<Predictor>> MakePredictor(std::string_view kind, const SceneSpec& scene,
                                                          const PredictorConfig& config) {
-  if (kind == "atom" || kind == "game_static") {
-    AtomPredictorParams params = config.atom;
-    params.adapt = kind == "atom";
-    absl::StatusOr<std::unique_ptr<AtomPredictor>> p = AtomPredictor::Create(scene, params);
-    if (!p.ok()) return p.status();
-    return std::unique_ptr<Predictor>(*std::move(p));
-  }
-  if (kind == "cv") {
-    absl::StatusOr<std::unique_ptr<CvPredictor>> p = CvPredictor::Create(scene);
-    if (!p.ok()) return p.status();
-    return std::unique_ptr<Predictor>(*std::move(p));
-  }
-  if (kind == "sf") {
-    absl::StatusOr<std::unique_ptr<SfPredictor>> p = SfPredictor::Create(scene, config.sf);
-    if (!p.ok()) return p.status();
-    return std::unique_ptr<Predictor>(*std::move(p));
-  }
-  return absl::InvalidArgumentError(
-      absl::StrCat("unknown predictor '", std::string(kind), "' (", absl::StrJoin(PredictorKinds(), ", "), ")"));
+  absl::StatusOr<const PredictorEntry*> entry = FindPredictor(kind);
+  if (!entry.ok()) return entry.status();
+  return (*entry)->make(scene, config);
 }
 
 }  // namespace atom

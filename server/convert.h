@@ -113,8 +113,6 @@ absl::StatusOr<PredictorConfig> PredictorConfigFromProto(const v1::PredictorConf
 absl::StatusOr<JointObservation> JointObservationFromProto(const v1::JointObservation& proto, const SceneSpec& scene,
                                                            std::string_view field = "observation");
 void PredictionToProto(const Prediction& prediction, const SceneSpec& scene, v1::Prediction* proto);
-// Rough upper bound of the memory one predictor session of this kind needs (bytes).
-std::int64_t EstimateSessionBytes(std::string_view kind, const SceneSpec& scene, const PredictorConfig& config);
 
 // --- PlannerService -------------------------------------------------------------------------
 

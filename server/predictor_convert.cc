@@ -362,18 +362,4 @@ void PredictionToProto(const Prediction& prediction, const SceneSpec& scene, v1:
   proto->set_wall_time_s(prediction.wall_time_s);
 }
 
-std::int64_t EstimateSessionBytes(std::string_view kind, const SceneSpec& scene, const PredictorConfig& config) {
-  const std::int64_t n = scene.num_agents();
-  const std::int64_t knots = scene.horizon + 1;
-  if (kind == "atom" || kind == "game_static") {
-    // Measured: the iterative-LQ workspaces hold a few joint-state matrices per player and
-    // knot (16 single-integrator agents over 200 steps: 93 MB per solver). One solver
-    // predicts; "atom" has one more per thread for the sigma points.
-    const std::int64_t joint = n * StateDim(config.atom.dynamics);
-    const std::int64_t solvers = 1 + (kind == "atom" ? std::max(1, config.atom.threads) : 0);
-    return solvers * 32 * n * knots * joint * joint + (64 << 10);
-  }
-  return (64 << 10) + 64 * n * n * knots;
-}
-
 }  // namespace atom::server

@@ -113,12 +113,11 @@ absl::Status PredictorServiceImpl::DoCreate(const grpc::CallbackServerContext* c
   if (!scene.ok()) return scene.status();
   absl::StatusOr<PredictorConfig> config = PredictorConfigFromProto(request.config(), *scene, core_.limits, &request.scene());
   if (!config.ok()) return config.status();
-  const bool game = request.predictor() == "atom" || request.predictor() == "game_static";
+  absl::StatusOr<const PredictorEntry*> kind = FindPredictor(request.predictor());
+  if (!kind.ok()) return kind.status();
   double observe_seconds = 0.0;
-  if (game) {
-    AtomPredictorParams params = config->atom;
-    params.adapt = request.predictor() == "atom";
-    const ObserveCost cost = EstimateAtomObserveCost(*scene, params);
+  if ((*kind)->observe_cost != nullptr) {
+    const ObserveCost cost = (*kind)->observe_cost(*scene, *config);
     const double budget = core_.options.max_observe_seconds;
     if (budget > 0.0 && cost.least_s > kRefuseFactor * budget) {
       return absl::ResourceExhaustedError(absl::StrFormat(
@@ -126,14 +125,14 @@ absl::Status PredictorServiceImpl::DoCreate(const grpc::CallbackServerContext* c
           "prediction, about %.3g s per solver iteration) need at least %.3g s per Observe even if every game "
           "solve converged at once, over %g x the server's budget of %g s (--max-observe-seconds): use fewer "
           "agents, a shorter scene.horizon, more config.atom.threads, or game_static",
-          scene->num_agents(), scene->horizon, request.predictor(), cost.sigma_solves, std::max(1, params.threads),
+          scene->num_agents(), scene->horizon, request.predictor(), cost.sigma_solves, std::max(1, config->atom.threads),
           cost.iteration_s, cost.least_s, kRefuseFactor, budget));
     }
     observe_seconds = cost.worst_s;
     // The deadline bounds every Observe: the budget plus about one iteration of each phase.
     if (budget > 0.0) observe_seconds = std::min(observe_seconds, budget + 2.0 * cost.iteration_s);
   }
-  const std::int64_t bytes = EstimateSessionBytes(request.predictor(), *scene, *config);
+  const std::int64_t bytes = (*kind)->session_bytes(*scene, *config);
   if (!Reserve(bytes)) {
     return absl::ResourceExhaustedError(absl::StrFormat(
         "the session would need about %.1f MB and the server's sessions already hold %.1f of %.1f MB "
@@ -155,7 +154,7 @@ absl::Status PredictorServiceImpl::DoCreate(const grpc::CallbackServerContext* c
     return entry.status();
   }
   created = true;
-  const int theta_size = game ? 2 * scene->num_agents() : 0;
+  const int theta_size = (*kind)->has_theta ? 2 * scene->num_agents() : 0;
   response->set_session_id((*entry)->id);
   response->set_predictor(request.predictor());
   response->set_num_agents(static_cast<std::uint32_t>(scene->num_agents()));

@@ -85,7 +85,8 @@ int RunDatasetMode(const std::string& data_dir, const std::string& predictors_ar
 
   std::vector<dataset::SceneMetrics> rows;
   for (const std::string& p : predictors) {
-    const bool goal_driven = p != "cv";
+    const PredictorEntry& entry = **FindPredictor(p);  // main() checked the names
+    const bool goal_driven = entry.goal_driven;
     const std::vector<dataset::GoalSource> sources = goal_driven ? goals : std::vector{dataset::GoalSource::kNone};
     for (dataset::GoalSource goal : sources) {
       dataset::EvalOptions options;
@@ -93,7 +94,7 @@ int RunDatasetMode(const std::string& data_dir, const std::string& predictors_ar
       options.predictor = p;
       options.max_windows_per_scene = max_windows;
       options.num_threads = jobs;
-      if (p == "atom" || p == "game_static") options.max_agents = kGameAgents;
+      if (entry.observe_cost != nullptr) options.max_agents = kGameAgents;
       std::string scene_name;
       options.progress = [&](std::int64_t done, std::int64_t total) {
         if (done == total || done % 500 == 0) {

@@ -7,6 +7,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "atom/predictors.h"
 
 namespace atom::bench {
 namespace {
@@ -124,7 +125,10 @@ RunStats StatsOf(const RunResult& run) {
 
 }  // namespace
 
-bool ModelsBelief(const std::string& predictor) { return predictor == "atom" || predictor == "game_static"; }
+bool ModelsBelief(const std::string& predictor) {
+  const absl::StatusOr<const PredictorEntry*> entry = FindPredictor(predictor);
+  return entry.ok() && (*entry)->robot_is_belief;
+}
 
 nlohmann::json Summarize(const std::vector<RunResult>& runs) {
   // Group runs by (scenario, predictor), keeping first-seen order.

@@ -145,7 +145,9 @@ void Run(RequestType type, const Message& message) {
       server::SceneToProto(*scene, &round_trip);
       absl::StatusOr<PredictorConfig> config = server::PredictorConfigFromProto(r.config(), *scene, limits);
       if (!config.ok()) return;
-      (void)server::EstimateSessionBytes(r.predictor(), *scene, *config);
+      if (absl::StatusOr<const PredictorEntry*> kind = FindPredictor(r.predictor()); kind.ok()) {
+        (void)(*kind)->session_bytes(*scene, *config);
+      }
       return;
     }
     case kObserve: {

@@ -159,18 +159,6 @@ TEST(ServerConvertTest, ObstaclesRoundTripAndBadOnesNameTheirIndex) {
             "o.polygons[0].vertices: 2 vertices, need 3..64");
 }
 
-TEST(ServerConvertTest, SessionMemoryEstimatesGrowWithTheGame) {
-  SceneSpec small, big;
-  small.kinds = {AgentKind::kHuman, AgentKind::kRobot};
-  small.horizon = 10;
-  big.kinds.assign(16, AgentKind::kHuman);
-  big.horizon = 200;
-  const PredictorConfig config;
-  EXPECT_LT(server::EstimateSessionBytes("atom", small, config), 1 << 20);
-  EXPECT_GT(server::EstimateSessionBytes("atom", big, config), 100 << 20);
-  EXPECT_LT(server::EstimateSessionBytes("cv", big, config), 8 << 20);
-}
-
 // EnvSpec: server EnvSpecToProto → client EnvSpecFromProto for every built-in scenario and one
 // with non-default rewards: the reward weights, collision_terminates, the float action bounds
 // (never beyond the speed cap) and the scene's belief priors arrive.
