@@ -1,5 +1,7 @@
 #include "atom/thread_pool.h"
 
+#include <utility>
+
 namespace atom {
 
 ThreadPool::ThreadPool(int threads) {
@@ -23,7 +25,13 @@ void ThreadPool::RunIndices(int worker) {
       if (next_ >= count_) return;
       index = next_++;
     }
-    (*task_)(index, worker);
+    try {
+      (*task_)(index, worker);
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (!error_) error_ = std::current_exception();
+      next_ = count_;  // start no more indices
+    }
   }
 }
 
@@ -63,6 +71,10 @@ void ThreadPool::ParallelFor(int n, const std::function<void(int, int)>& fn) {
   std::unique_lock<std::mutex> lock(mutex_);
   done_.wait(lock, [&] { return next_ >= count_ && active_ == 0; });
   task_ = nullptr;
+  if (std::exception_ptr error = std::exchange(error_, nullptr)) {
+    lock.unlock();
+    std::rethrow_exception(error);
+  }
 }
 
 }  // namespace atom

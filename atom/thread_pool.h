@@ -2,10 +2,12 @@
 // ParallelFor(n, fn) runs fn(index, worker) for index = 0..n-1 and returns when all are done.
 // worker ∈ [0, size()) identifies the thread (the caller is worker 0), so callers keep one
 // workspace per worker. Indices are handed out dynamically; callers that write only
-// index-owned outputs get results independent of the thread count.
+// index-owned outputs get results independent of the thread count. If fn throws, no further
+// indices are started and ParallelFor rethrows the first exception once none is running.
 #pragma once
 
 #include <condition_variable>
+#include <exception>
 #include <functional>
 #include <mutex>
 #include <thread>
@@ -35,6 +37,7 @@ class ThreadPool {
   int count_ = 0, next_ = 0, active_ = 0;
   long generation_ = 0;
   bool stop_ = false;
+  std::exception_ptr error_;  // the first exception of the current ParallelFor
 };
 
 }  // namespace atom
