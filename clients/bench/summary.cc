@@ -13,12 +13,20 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// Two-sided 97.5% Student-t quantiles for 1..30 degrees of freedom, then the normal's.
+// The Student-t quantile t_{0.975, dof} (two-sided 95%): tabulated for 1..30 degrees of freedom;
+// beyond, the Cornish–Fisher expansion about the normal quantile z to 1/dof⁴ (error < 1e-7 for
+// dof ≥ 30; the normal's 1.960 alone is 4% low at dof = 31).
 double TQuantile975(int dof) {
   static const double t[] = {12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
                              2.201,  2.179, 2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086,
                              2.080,  2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042};
-  return dof <= 30 ? t[dof - 1] : 1.960;
+  if (dof <= 30) return t[dof - 1];
+  const double z = 1.959963984540054, z2 = z * z, n = dof;
+  const double g1 = (z2 + 1) * z / 4;
+  const double g2 = ((5 * z2 + 16) * z2 + 3) * z / 96;
+  const double g3 = (((3 * z2 + 19) * z2 + 17) * z2 - 15) * z / 384;
+  const double g4 = ((((79 * z2 + 776) * z2 + 1482) * z2 - 1920) * z2 - 945) * z / 92160;
+  return z + (g1 + (g2 + (g3 + g4 / n) / n) / n) / n;
 }
 
 double Mean(const std::vector<double>& v) {
