@@ -6,6 +6,8 @@
 // Bounded twice: `threads` workers, and at most `max_queue` tasks waiting. TrySubmit refuses
 // (returns false) when the queue is full or the pool is stopping; the caller answers
 // RESOURCE_EXHAUSTED / UNAVAILABLE. Tasks run in submission order (FIFO) as workers free up.
+// A task must not throw: it reports errors by finishing its RPC, and an exception escaping it
+// ends the process (std::terminate, as for any thread).
 #pragma once
 
 #include <condition_variable>
