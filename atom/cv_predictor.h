@@ -2,7 +2,7 @@
 //
 //   trajectories[i][k] = p_i(t) + k·dt·v_i(t),  k = 0..horizon  (knot 0 = the observed position)
 //
-// v_i(t) is the velocity in the observation (authors-code-notes §1.8: p_{n−1} + i·v_{n−1}).
+// v_i(t) is the velocity in the observation (docs/authors-code.md §1.8: p_{n−1} + i·v_{n−1}).
 // Stateless apart from the observation counter; deterministic.
 #pragma once
 

@@ -50,7 +50,7 @@ namespace atom {
 enum class GoalCostShape : std::uint8_t { kQuadratic = 0, kDistance = 1 };
 enum class HessianMode : std::uint8_t { kGaussNewton = 0, kExact = 1 };
 
-// Defaults: the authors' weights (authors-code-notes §1.4) except the speed weight, 10× theirs.
+// Defaults: the authors' weights (docs/authors-code.md §1.4) except the speed weight, 10× theirs.
 // With their quadratic goal the pull on the first control grows with the distance to the goal
 // (measured: 7 m/s against v_max = 0.6 with a goal 60 m away), so v_max loses its meaning and
 // cannot be identified; the distance-shaped goal pulls with constant strength (≤ Σ_k w_g·ω_k ≈

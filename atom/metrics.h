@@ -1,4 +1,4 @@
-// Per-round metrics of DESIGN.md ("Metrics"), as pure functions over recorded trajectories.
+// Per-round metrics of docs/design.md ("Metrics"), as pure functions over recorded trajectories.
 //
 // Conventions: a round has knots k = 0..K (K = number of control steps); path[k] is a
 // position at time k·dt, path[0] the start. All distances are between agent centres (m).

@@ -3,7 +3,7 @@
 // into the wall. With straight-line attraction the signed-distance push of a wall face has no
 // component towards a gap, and the game's equilibria park agents against the wall (measured on
 // `doorway`: both agents stuck at x ≈ 1.65, a saddle the Nash check rejects). The authors
-// avoided this with hand-placed per-agent half-plane walls (authors-code-notes §1.2).
+// avoided this with hand-placed per-agent half-plane walls (docs/authors-code.md §1.2).
 //
 // Visibility graph. Every convex polygon's corners are pushed out by the clearance c along the
 // bisector of their edge normals (mitred offset corners); a wall segment contributes the four

@@ -1,5 +1,5 @@
 // Robot planners that consume predictions, and the sampling MPC of the AToM paper (Pred2Nav
-// as adapted by the authors, authors-code-notes §1.7 and §3).
+// as adapted by the authors, docs/authors-code.md §1.7 and §3).
 //
 // Time and knots. A PlanningProblem is posed at time t with step dt. Knot k is time t + k·dt.
 // humans[j].path[k] is human j's predicted position at knot k (knot 0 = now, the observed
@@ -28,7 +28,7 @@
 //           (Synchronised, not the segment–segment distance of the two paths: the latter would
 //           forbid crossing the spot a human has already left, i.e. passing behind them.)
 //           With check_current_positions, also ‖r_1 − h_{j,0}‖ ≥ the same limit (the human
-//           may not move at all: the authors' doorway safety layer, §1.2).
+//           may not move at all: the authors' doorway safety layer, docs/authors-code.md §1.2).
 // If every candidate (stop included) fails, the plan is kInfeasible and the command is zero.
 //
 // Costs of a feasible candidate (sums over k = 1..K_g; knot 0 is common to all candidates;
@@ -158,7 +158,7 @@ enum class HeadingFrame : std::uint8_t {
   kWorld = 1,  // heading 0 is world +x (the authors' linspace(0, 2π, H, endpoint=False))
 };
 
-// Defaults: the authors' exchange/corridor planner (§1.7) plus what it lacks. Deviations:
+// Defaults: the authors' exchange/corridor planner (docs/authors-code.md §1.7) plus what it lacks. Deviations:
 // - speed_fractions: the authors use v_pref only; slower speeds and stop let the robot follow
 //   a slow human (corridor H2 walks at 0.35 m/s) or wait at a door instead of being forced
 //   into a detour or a collision. 4 speeds × 49 headings + stop = 197 candidates.
@@ -189,13 +189,13 @@ struct SamplingMpcParams {
   bool route_around_obstacles = true;   // goal progress measured along the shortest path around walls
   double wall_margin = 0.3;              // m of clearance (beyond the robot radius) where the wall cost starts
   double wall_hard_margin = 0.0;         // m added to the robot radius in the hard wall check
-  // m, centre distance kept from a predicted human: the collision distance of DESIGN.md (0.5)
+  // m, centre distance kept from a predicted human: the collision distance of docs/design.md (0.5)
   // plus a 0.1 m buffer for prediction error (at 0.5 exactly, a prediction 2 mm off already
   // counted as a collision in `corridor`).
   double collision_distance = 0.6;
   // Also keep r_1 clear of each human's knot 0: a human may stop at any moment (a scripted one
   // does, at the end of its script), so the next point keeps the collision distance from where
-  // the human is now (the authors' doorway safety layer, §1.2; here in every scenario).
+  // the human is now (the authors' doorway safety layer, docs/authors-code.md §1.2; here in every scenario).
   bool check_current_positions = true;
   // Knots after the first one within goal_tolerance of the goal cost nothing: the episode ends
   // there (without this a robot 0.6 m short of its goal preferred standing still to arriving
@@ -208,7 +208,7 @@ struct SamplingMpcParams {
 // weight, margin or distance, a non-positive sigma, a negative static_speed.
 absl::Status ValidateSamplingMpcParams(const SamplingMpcParams& params);
 
-// The paper's per-scenario settings (§1.7): "exchange" and "corridor" 49 headings, wall
+// The paper's per-scenario settings (docs/authors-code.md §1.7): "exchange" and "corridor" 49 headings, wall
 // weight 1.0; "doorway" 99 headings, wall weight 4.0, wall_hard_margin 0.1 (so the planner
 // never proposes a point inside the authors' lower-wall keep-out box x ∈ [1.8, 3],
 // y ≤ 1.95, which the env's safety layer would refuse). NotFound for other names.

@@ -14,7 +14,7 @@
 // min_observed_speed, else default_preferred_speed (an agent standing still at the start of a
 // round would otherwise never move). The leapfrog memory starts at zero on every Observe.
 //
-// Differences from the authors' baseline (PySocialForce with per-scenario tomls, §1.8):
+// Differences from the authors' baseline (PySocialForce with per-scenario tomls, docs/authors-code.md §1.8):
 // PySocialForce implements Moussaïd-style desired/social/obstacle forces with an agent radius,
 // per-scenario social/obstacle factors and one Euler step per 1 s, without oversampling; this
 // is the original H&M 1995 potential of svenkreiss/socialforce (golden-tested) with 10

@@ -37,7 +37,7 @@
 //
 // The authors' variant (a fresh filter every step: covariance reset to P0, α = 1, β = 2, κ = 0)
 // is `set_covariance(P0)` before each Predict. Their library draws the update's sigma points
-// before adding Q and never re-draws them (Q has no effect, authors-code-notes §1.6); to
+// before adding Q and never re-draws them (Q has no effect, docs/authors-code.md §1.6); to
 // reproduce that exactly, also pass Q = 0 to Predict.
 //
 // Allocation: after Create, Predict/Update/UpdateFromSigmaMeasurements allocate nothing as
@@ -57,7 +57,7 @@
 
 namespace atom {
 
-// Defaults: the authors' filter (α = 1, β = 2, κ = 0, authors-code-notes §1.6).
+// Defaults: the authors' filter (α = 1, β = 2, κ = 0, docs/authors-code.md §1.6).
 struct UkfParams {
   double alpha = 1.0;
   double beta = 2.0;

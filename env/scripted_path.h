@@ -1,4 +1,4 @@
-// The paper's scripted "evolving" human path (authors-code-notes §1.2), as a pure function.
+// The paper's scripted "evolving" human path (docs/authors-code.md §1.2), as a pure function.
 //
 //   base points  b_j = s + (j/(n−1))·(g − s),  j = 0..n−1
 //   bump         o_j = detour·exp(−|b_j − m|²/(2σ²))·ν,  m = (s + g)/2,

@@ -23,7 +23,7 @@ struct PaperGame {
   std::vector<AgentState> agents;
   std::vector<Vec2> goals;
   ObstacleMap walls;
-  std::vector<double> theta;  // the paper's priors (authors-code-notes §1.2)
+  std::vector<double> theta;  // the paper's priors (docs/authors-code.md §1.2)
 };
 
 std::vector<PaperGame> PaperGames() {

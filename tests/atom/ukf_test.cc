@@ -75,7 +75,7 @@ TEST(MerweSigmaPointsTest, MatchFilterpy) {
 }
 
 // The authors' filter (α = 1, β = 2, κ = 0, P = I, n = 4): sigma points θ ± 2·e_j
-// (authors-code-notes §1.6).
+// (docs/authors-code.md §1.6).
 TEST(MerweSigmaPointsTest, AuthorsFilterHasGammaTwo) {
   const VectorXd theta = (VectorXd(4) << 2.0, 2.0, 0.8, 0.8).finished();
   absl::StatusOr<MatrixXd> X = MerweScaledSigmaPoints(theta, MatrixXd::Identity(4, 4), UkfParams{});

@@ -1,4 +1,4 @@
-// The scripted human recipe against the facts of authors-code-notes §1.2.
+// The scripted human recipe against the facts of docs/authors-code.md §1.2.
 #include "env/scripted_path.h"
 
 #include <algorithm>
