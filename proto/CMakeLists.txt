@@ -5,8 +5,8 @@
 # protos as "atom/v1/foo.proto".
 #
 # atom_proto_library(NAME PROTOS file... [DEPS target...]): one static library of generated
-# message code. gRPC services (later) add their own target with protobuf_generate's PLUGIN
-# option on top of the message library they extend.
+# message code. The gRPC services are not built with it: atom_services_proto (below) runs
+# protobuf_generate twice, for the messages and with the gRPC plugin for the stubs.
 function(atom_proto_library name)
   cmake_parse_arguments(ARG "" "" "PROTOS;DEPS" ${ARGN})
   add_library(${name} STATIC ${ARG_PROTOS})

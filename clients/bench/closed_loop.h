@@ -9,8 +9,8 @@
 //
 // The predictor also observes the last knot so that whatever it learns from the round's last
 // transition carries over to the next round (that prediction has no ground truth and is
-// skipped by the metrics). The policy is the robot's planner; GoToGoalPolicy is the baseline
-// used until the MPC planner lands.
+// skipped by the metrics). The policy is the robot's planner (PlannerPolicy, or a trained
+// MlpPolicy); GoToGoalPolicy is the straight-to-the-goal baseline (`--planner go_to_goal`).
 #pragma once
 
 #include <cstdint>
