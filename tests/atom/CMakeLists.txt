@@ -10,3 +10,6 @@ atom_add_test(game_costs_test game_costs_test.cc LIBS atom)
 atom_add_test(atom_predictor_test atom_predictor_test.cc LIBS atom)
 atom_add_test(planner_test planner_test.cc LIBS atom)
 atom_add_test(cost_model_test cost_model_test.cc LIBS atom)
+# Shortest paths around walls (atom/navigation.h) and the fork-join pool (atom/thread_pool.h).
+atom_add_test(navigation_test navigation_test.cc LIBS atom)
+atom_add_test(thread_pool_test thread_pool_test.cc LIBS atom)
