@@ -32,7 +32,7 @@ target_link_libraries(atom_testing INTERFACE GTest::gtest GTest::gmock GTest::gt
 #               C++ client-library suites, the fuzz runs
 #   tsan-ci     what CI runs under ThreadSanitizer (preset tsan-ci): the concurrency pieces
 #               without gRPC (ATOM_TSAN_CI: worker pool, registry, request ids, log budget,
-#               the vector env's threads). Debian's gRPC is not built with TSan, so TSan cannot
+#               the thread pool, the vector env's threads). Debian's gRPC is not built with TSan, so TSan cannot
 #               see the ordering of its hand-offs between our workers and its threads:
 #               server_lifecycle_test alone gave 474 reports, 423 with gRPC's callback frames in
 #               the stack. The RPC suites run under TSan only with an instrumented gRPC, which
@@ -50,7 +50,7 @@ target_link_libraries(atom_testing INTERFACE GTest::gtest GTest::gmock GTest::gt
 #                           3–10×: 2.9 to 8 s against 2.6 s measured here)
 set(ATOM_SANITIZER_CI_SKIP bench_server_test bench_cli_test bridge_test closed_loop_client_test render_test
     env_alloc_test vector_env_alloc_test server_deadline_test)
-set(ATOM_TSAN_CI vector_env_test server_units_test)
+set(ATOM_TSAN_CI vector_env_test server_units_test worker_pool_test registry_test thread_pool_test)
 # Build targets per label: `cmake --build --preset asan-ci --target tests-asan-ci` builds only
 # the test binaries (and what they run) that `ctest -L asan-ci` runs.
 foreach(label atom env server clients grpc asan-ci tsan-ci)

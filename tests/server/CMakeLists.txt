@@ -25,6 +25,9 @@ atom_add_test(server_hardening_test server_hardening_test.cc LIBS atom_server at
 # sanitizer presets leave it out (-LE release).
 set_tests_properties(deploy_check PROPERTIES LABELS "server;release")
 atom_add_test(server_units_test server_units_test.cc LIBS atom_server)
+# The worker pool and the registry on their own (no gRPC server): order, drain, capacity, expiry.
+atom_add_test(worker_pool_test worker_pool_test.cc LIBS atom_server)
+atom_add_test(registry_test registry_test.cc LIBS atom_server)
 # Budgets are deadlines: the Observe budget, client deadlines and shutdown reach the solver.
 atom_add_test(server_deadline_test server_deadline_test.cc LIBS atom_server atom_client)
 target_compile_definitions(server_deadline_test PRIVATE ATOMD_PATH="$<TARGET_FILE:atomd>")
