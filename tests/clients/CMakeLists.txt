@@ -2,6 +2,8 @@
 atom_add_test(dataset_test dataset_test.cc LIBS atom_dataset)
 atom_add_test(bench_test bench_test.cc LIBS atom_bench_lib)
 atom_add_test(bench_min_dist_test bench_min_dist_test.cc LIBS atom_bench_lib)
+# summary.json's Student-t intervals against tabulated quantiles.
+atom_add_test(summary_test summary_test.cc LIBS atom_bench_lib)
 # atom-bench's mlp policy (a PPO policy exported by clients/python/examples/train_ppo.py).
 atom_add_test(mlp_policy_test mlp_policy_test.cc LIBS atom_bench_lib)
 # The C++ client library against a real loopback server (in-process atomd on port 0).
