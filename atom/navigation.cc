@@ -40,10 +40,15 @@ bool CrossesInterior(const Polygon& polygon, const Vec2& a, const Vec2& b) {
   return t1 - t0 > 1e-9;
 }
 
-bool ProperlyIntersects(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d) {
+// Does the open segment (a, b) cross the wall [c, d]? a and b strictly on opposite sides of the
+// wall's line, and c and d on opposite sides of (a, b) or one of them on it: a crossing exactly at
+// an end point counts, so walls chained end to end leave no gap at their joints. Touching the
+// wall without crossing its line does not block.
+bool CrossesWall(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d) {
   const double d1 = Cross(b - a, c - a), d2 = Cross(b - a, d - a);
   const double d3 = Cross(d - c, a - c), d4 = Cross(d - c, b - c);
-  return ((d1 > 0) != (d2 > 0)) && ((d3 > 0) != (d4 > 0)) && d1 != 0 && d2 != 0 && d3 != 0 && d4 != 0;
+  const bool ab_opposite = (d3 > 0 && d4 < 0) || (d3 < 0 && d4 > 0);
+  return ab_opposite && ((d1 <= 0 && d2 >= 0) || (d1 >= 0 && d2 <= 0));
 }
 
 }  // namespace
@@ -96,7 +101,7 @@ bool ShortestPathField::Visible(const Vec2& a, const Vec2& b, const Vec2* ignore
     if (CrossesInterior(polygon, a, b)) return false;
   }
   for (const Segment& s : obstacles_.segments) {
-    if (ProperlyIntersects(a, b, s.a, s.b)) return false;
+    if (CrossesWall(a, b, s.a, s.b)) return false;
   }
   return true;
 }

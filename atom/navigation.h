@@ -8,7 +8,7 @@
 // Visibility graph. Every convex polygon's corners are pushed out by the clearance c along the
 // bisector of their edge normals (mitred offset corners); a wall segment contributes the four
 // corners of its c-inflated box. Two points see each other if the segment between them crosses
-// no obstacle's interior (polygons: Cyrus–Beck clipping; segments: proper intersection).
+// no obstacle's interior (polygons: Cyrus–Beck clipping; segments: a crossing, end points included).
 // Dijkstra from the goal gives every corner its distance D(v) to the goal once, at construction.
 //   D(p) = ‖p − g‖                          if g is visible from p,
 //          min_{v visible} ‖p − v‖ + D(v)    otherwise,
