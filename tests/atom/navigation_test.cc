@@ -136,5 +136,25 @@ TEST(NavigationTest, AnUnreachableGoalFallsBackToTheStraightLine) {
   EXPECT_DOUBLE_EQ(q.distance, 4.0);
 }
 
+// Walls of segments that share an end point leave no gap there: a line through the shared
+// corner of the room (here the outside corner node (−0.1, −0.1), the corner (0, 0) and the goal
+// (2, 2) are collinear) does not get in.
+TEST(NavigationTest, SegmentsMeetingAtACornerLeaveNoGap) {
+  ObstacleMap map;
+  map.segments.push_back({Vec2(0, 0), Vec2(4, 0)});
+  map.segments.push_back({Vec2(4, 0), Vec2(4, 4)});
+  map.segments.push_back({Vec2(4, 4), Vec2(0, 4)});
+  map.segments.push_back({Vec2(0, 4), Vec2(0, 0)});
+  const ShortestPathField field(map, Vec2(2, 2), 0.1);
+  for (size_t i = 0; i < field.waypoints().size(); ++i) {
+    EXPECT_EQ(field.waypoint_distances()[i], std::numeric_limits<double>::infinity())
+        << field.waypoints()[i].transpose();
+  }
+  // Unreachable, so the straight-line fallback (not a route through the corner node).
+  const ShortestPathField::Query q = field.At(Vec2(-1, 0.5));
+  EXPECT_TRUE(q.direct);
+  EXPECT_DOUBLE_EQ(q.distance, Norm(3, 1.5));
+}
+
 }  // namespace
 }  // namespace atom
