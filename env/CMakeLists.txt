@@ -15,6 +15,16 @@ add_custom_command(
   COMMENT "Embedding the built-in scenarios"
   VERBATIM)
 
+# atom_env_api: header-only, the env's value types and interfaces that a client
+# of EnvService needs without the simulator: EnvSpec, Observation, StepInfo, ResetInfo,
+# EnvInterface (env.h), the scenario's value types (scenario.h), VectorBatch and
+# VectorEnvOptions (vector_env.h). Those headers also declare Env and VectorEnv, whose code is
+# atom_env's.
+add_library(atom_env_api INTERFACE)
+target_include_directories(atom_env_api INTERFACE ${PROJECT_SOURCE_DIR})
+target_link_libraries(atom_env_api INTERFACE atom_api absl::status absl::statusor absl::span)
+
+# atom_env: the simulator.
 add_library(atom_env
   behavior.cc
   env.cc
@@ -27,7 +37,7 @@ add_library(atom_env
 )
 target_include_directories(atom_env PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(atom_env
-  PUBLIC atom atom_scenario_proto box2d::box2d absl::status absl::statusor absl::span
+  PUBLIC atom_env_api atom atom_scenario_proto box2d::box2d absl::status absl::statusor absl::span
   PRIVATE atom_warnings absl::strings absl::str_format)
 
 # Frames (env/render.h): Cairo via pkg-config, kept out of atom_env so the core env does not

@@ -8,9 +8,11 @@ add_library(atom_client
   predictor_client.cc
   vector_env_client.cc
 )
+# It links the API targets only: no Box2D, no predictor, planner or solver code (a program that
+# also runs them in-process links atom / atom_env itself).
 target_include_directories(atom_client PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(atom_client
-  PUBLIC atom atom_env atom_services_proto gRPC::grpc++ absl::status absl::statusor absl::time absl::strings
+  PUBLIC atom_api atom_env_api atom_services_proto gRPC::grpc++ absl::status absl::statusor absl::time absl::strings
   PRIVATE atom_warnings absl::str_format)
 
 add_executable(atom-health atom_health_main.cc)
