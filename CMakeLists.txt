@@ -33,6 +33,38 @@ add_subdirectory(env)
 add_subdirectory(server)
 add_subdirectory(clients)
 
+# Install and export: `cmake --install build/release --prefix P` gives a package that a
+# downstream project finds with find_package(AtomGym) (deploy/cmake/AtomGymConfig.cmake.in lists
+# the targets; tests/install builds such a project). Headers keep their include paths
+# ("atom/types.h", "env/env.h", "clients/cpp/env_client.h", generated "atom/v1/env.pb.h")
+# under P/include/atom_gym.
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+set(ATOM_INSTALL_INCLUDEDIR ${CMAKE_INSTALL_INCLUDEDIR}/atom_gym)
+set(ATOM_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/AtomGym)
+set(ATOM_EXPORTED_LIBRARIES
+  atom_api atom_env_api atom atom_env atom_scenario_proto atom_services_proto atom_client)
+foreach(target IN LISTS ATOM_EXPORTED_LIBRARIES)
+  target_include_directories(${target} INTERFACE $<INSTALL_INTERFACE:${ATOM_INSTALL_INCLUDEDIR}>)
+endforeach()
+install(TARGETS ${ATOM_EXPORTED_LIBRARIES} EXPORT AtomGymTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT development)
+install(TARGETS atomd atom-health atom-bridge RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
+foreach(dir atom env clients/cpp)
+  install(DIRECTORY ${dir}/ DESTINATION ${ATOM_INSTALL_INCLUDEDIR}/${dir} COMPONENT development
+    FILES_MATCHING PATTERN "*.h" PATTERN "scenarios" EXCLUDE PATTERN "render.h" EXCLUDE)  # atom_render: not exported
+endforeach()
+install(DIRECTORY proto/atom proto/grpc ${PROJECT_BINARY_DIR}/proto/atom ${PROJECT_BINARY_DIR}/proto/grpc
+  DESTINATION ${ATOM_INSTALL_INCLUDEDIR} COMPONENT development
+  FILES_MATCHING PATTERN "*.pb.h" PATTERN "*.proto")
+install(EXPORT AtomGymTargets NAMESPACE AtomGym:: DESTINATION ${ATOM_INSTALL_CMAKEDIR} COMPONENT development)
+configure_package_config_file(deploy/cmake/AtomGymConfig.cmake.in ${PROJECT_BINARY_DIR}/AtomGymConfig.cmake
+  INSTALL_DESTINATION ${ATOM_INSTALL_CMAKEDIR})
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/AtomGymConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)  # 0.x: a minor version may break the API
+install(FILES ${PROJECT_BINARY_DIR}/AtomGymConfig.cmake ${PROJECT_BINARY_DIR}/AtomGymConfigVersion.cmake
+  DESTINATION ${ATOM_INSTALL_CMAKEDIR} COMPONENT development)
+
 if(ATOM_BUILD_TESTS)
   find_package(GTest REQUIRED)
   enable_testing()

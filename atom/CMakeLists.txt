@@ -1,6 +1,6 @@
 # Two libraries, both pure C++ + Eigen (+ absl for Status); neither knows Box2D or gRPC.
 #
-# atom_api: the value types and interfaces every layer shares, and what a client
+# atom_api (AtomGym::api): the value types and interfaces every layer shares, and what a client
 # needs to talk to atomd: types, obstacle geometry, the Predictor interface and scene/observation
 # validation, the Planner interface with its problem and parameter types. No predictor, planner
 # or solver code. The headers of PredictorConfig (predictors.h) still declare the algorithms'
@@ -11,12 +11,12 @@ add_library(atom_api
   predictor.cc
   planner_api.cc
 )
-target_include_directories(atom_api PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(atom_api PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(atom_api
   PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings absl::str_format absl::span absl::function_ref
-  PRIVATE atom_warnings)
+  PRIVATE $<BUILD_INTERFACE:atom_warnings>)
 
-# atom: the predictors (AToM and its game solver, the static game, CV,
+# atom (AtomGym::algorithms): the predictors (AToM and its game solver, the static game, CV,
 # SF), the UKF, the sampling MPC planner, navigation, metrics and the cost model.
 add_library(atom
   metrics.cc
@@ -35,8 +35,13 @@ add_library(atom
   planner.cc
   cost_model.cc
 )
-target_include_directories(atom PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(atom PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(atom
   PUBLIC atom_api Eigen3::Eigen absl::status absl::statusor absl::strings absl::str_format absl::span
          absl::function_ref
-  PRIVATE atom_warnings Threads::Threads)
+  PRIVATE $<BUILD_INTERFACE:atom_warnings> Threads::Threads)
+
+set_target_properties(atom_api PROPERTIES EXPORT_NAME api)
+set_target_properties(atom PROPERTIES EXPORT_NAME algorithms)
+add_library(AtomGym::api ALIAS atom_api)
+add_library(AtomGym::algorithms ALIAS atom)

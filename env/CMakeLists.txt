@@ -15,16 +15,16 @@ add_custom_command(
   COMMENT "Embedding the built-in scenarios"
   VERBATIM)
 
-# atom_env_api: header-only, the env's value types and interfaces that a client
+# atom_env_api (AtomGym::env_api): header-only, the env's value types and interfaces that a client
 # of EnvService needs without the simulator: EnvSpec, Observation, StepInfo, ResetInfo,
 # EnvInterface (env.h), the scenario's value types (scenario.h), VectorBatch and
 # VectorEnvOptions (vector_env.h). Those headers also declare Env and VectorEnv, whose code is
 # atom_env's.
 add_library(atom_env_api INTERFACE)
-target_include_directories(atom_env_api INTERFACE ${PROJECT_SOURCE_DIR})
+target_include_directories(atom_env_api INTERFACE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(atom_env_api INTERFACE atom_api absl::status absl::statusor absl::span)
 
-# atom_env: the simulator.
+# atom_env (AtomGym::env): the simulator.
 add_library(atom_env
   behavior.cc
   env.cc
@@ -35,10 +35,14 @@ add_library(atom_env
   vector_env.cc
   ${ATOM_BUILTIN_SCENARIOS_CC}
 )
-target_include_directories(atom_env PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(atom_env PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(atom_env
   PUBLIC atom_env_api atom atom_scenario_proto box2d::box2d absl::status absl::statusor absl::span
-  PRIVATE atom_warnings absl::strings absl::str_format)
+  PRIVATE $<BUILD_INTERFACE:atom_warnings> absl::strings absl::str_format)
+set_target_properties(atom_env_api PROPERTIES EXPORT_NAME env_api)
+set_target_properties(atom_env PROPERTIES EXPORT_NAME env)
+add_library(AtomGym::env_api ALIAS atom_env_api)
+add_library(AtomGym::env ALIAS atom_env)
 
 # Frames (env/render.h): Cairo via pkg-config, kept out of atom_env so the core env does not
 # need it.

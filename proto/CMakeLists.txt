@@ -5,15 +5,17 @@
 # protos as "atom/v1/foo.proto".
 #
 # atom_proto_library(NAME PROTOS file... [DEPS target...]): one static library of generated
-# message code. gRPC services (later) add their own target with protobuf_generate's PLUGIN
-# option on top of the message library they extend.
+# message code (the gRPC services are the target atom_services_proto below).
+#
+# Installed (root CMakeLists.txt), the generated headers keep these paths under the package's
+# include directory.
 function(atom_proto_library name)
   cmake_parse_arguments(ARG "" "" "PROTOS;DEPS" ${ARGN})
   add_library(${name} STATIC ${ARG_PROTOS})
   protobuf_generate(TARGET ${name} LANGUAGE cpp
     IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}
     PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR})
-  target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+  target_include_directories(${name} PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}>)
   target_link_libraries(${name} PUBLIC protobuf::libprotobuf ${ARG_DEPS})
   set_target_properties(${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endfunction()
@@ -37,8 +39,12 @@ protobuf_generate(TARGET atom_services_proto LANGUAGE grpc
   PLUGIN "protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin>"
   IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}
   PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR})
-target_include_directories(atom_services_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+target_include_directories(atom_services_proto PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}>)
 target_link_libraries(atom_services_proto PUBLIC atom_scenario_proto protobuf::libprotobuf gRPC::grpc++)
 # The generated headers include scenario.pb.h: generate it first.
 add_dependencies(atom_services_proto atom_scenario_proto)
 set_target_properties(atom_services_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)
+set_target_properties(atom_scenario_proto PROPERTIES EXPORT_NAME scenario_proto)
+set_target_properties(atom_services_proto PROPERTIES EXPORT_NAME services_proto)
+add_library(AtomGym::scenario_proto ALIAS atom_scenario_proto)
+add_library(AtomGym::services_proto ALIAS atom_services_proto)

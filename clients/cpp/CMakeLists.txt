@@ -9,11 +9,13 @@ add_library(atom_client
   vector_env_client.cc
 )
 # It links the API targets only: no Box2D, no predictor, planner or solver code (a program that
-# also runs them in-process links atom / atom_env itself).
-target_include_directories(atom_client PUBLIC ${PROJECT_SOURCE_DIR})
+# also runs them in-process links AtomGym::algorithms / AtomGym::env itself).
+target_include_directories(atom_client PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(atom_client
   PUBLIC atom_api atom_env_api atom_services_proto gRPC::grpc++ absl::status absl::statusor absl::time absl::strings
-  PRIVATE atom_warnings absl::str_format)
+  PRIVATE $<BUILD_INTERFACE:atom_warnings> absl::str_format)
+set_target_properties(atom_client PROPERTIES EXPORT_NAME client)
+add_library(AtomGym::client ALIAS atom_client)
 
 add_executable(atom-health atom_health_main.cc)
 target_link_libraries(atom-health PRIVATE atom_client atom_warnings CLI11::CLI11)
