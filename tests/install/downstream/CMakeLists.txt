@@ -1,0 +1,45 @@
+# A downstream project of the installed AtomGym package (tests/install): it sees the package
+# only through CMAKE_PREFIX_PATH.
+cmake_minimum_required(VERSION 3.25)
+project(atom_gym_downstream LANGUAGES C CXX)
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+
+find_package(AtomGym 0.1 CONFIG REQUIRED)
+
+# The algorithm library, the simulator and the client's conversions together.
+add_executable(downstream main.cc)
+target_link_libraries(downstream PRIVATE AtomGym::algorithms AtomGym::env AtomGym::client)
+
+# The client alone: it must link without Box2D and without the algorithms. First its link
+# closure as the package declares it (static libraries: linking a library the client does not
+# call would still bring its dependencies onto every client's link line).
+set(closure "")
+set(todo AtomGym::client)
+list(LENGTH todo left)
+while(left GREATER 0)
+  list(POP_FRONT todo target)
+  list(LENGTH todo left)
+  if(target IN_LIST closure OR NOT TARGET ${target})
+    continue()
+  endif()
+  list(APPEND closure ${target})
+  get_target_property(deps ${target} INTERFACE_LINK_LIBRARIES)
+  if(NOT deps)
+    continue()
+  endif()
+  foreach(dep IN LISTS deps)
+    string(REGEX REPLACE "^\\$<LINK_ONLY:(.*)>$" "\\1" dep "${dep}")
+    list(APPEND todo ${dep})
+  endforeach()
+  list(LENGTH todo left)
+endwhile()
+foreach(heavy AtomGym::algorithms AtomGym::env box2d::box2d)
+  if(heavy IN_LIST closure)
+    message(FATAL_ERROR "AtomGym::client links ${heavy} (closure: ${closure})")
+  endif()
+endforeach()
+list(FILTER closure INCLUDE REGEX "^AtomGym::")
+message(STATUS "AtomGym::client links: ${closure}")
+add_executable(client_only client_only.cc)
+target_link_libraries(client_only PRIVATE AtomGym::client)
