@@ -49,7 +49,9 @@ add_library(AtomGym::env ALIAS atom_env)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET GLOBAL cairo)  # GLOBAL: tests link it too
 add_library(atom_render render.cc)
-target_include_directories(atom_render PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(atom_render PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(atom_render
   PUBLIC atom_env absl::status absl::statusor
-  PRIVATE atom_warnings PkgConfig::CAIRO absl::strings absl::str_format)
+  PRIVATE $<BUILD_INTERFACE:atom_warnings> PkgConfig::CAIRO absl::strings absl::str_format)
+set_target_properties(atom_render PROPERTIES EXPORT_NAME render)
+add_library(AtomGym::render ALIAS atom_render)

@@ -15,11 +15,13 @@ add_library(atom_server
   service_core.cc
   worker_pool.cc
 )
-target_include_directories(atom_server PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(atom_server PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(atom_server
   PUBLIC atom atom_env atom_render atom_services_proto gRPC::grpc++ absl::status absl::statusor absl::time
-  PRIVATE atom_warnings gRPC::grpc++_reflection nlohmann_json::nlohmann_json absl::strings absl::str_format
-          absl::cleanup)
+  PRIVATE $<BUILD_INTERFACE:atom_warnings> gRPC::grpc++_reflection nlohmann_json::nlohmann_json absl::strings
+          absl::str_format absl::cleanup)
+set_target_properties(atom_server PROPERTIES EXPORT_NAME server)
+add_library(AtomGym::server ALIAS atom_server)
 
 add_executable(atomd main.cc)
 target_link_libraries(atomd PRIVATE atom_server atom_warnings CLI11::CLI11 absl::strings)
