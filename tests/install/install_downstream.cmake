@@ -2,7 +2,8 @@
 #  1. `cmake --install BUILD_DIR --prefix WORK_DIR/prefix` succeeds and the installed package
 #     files name no path of the source or build tree;
 #  2. downstream/ configures with CMAKE_PREFIX_PATH = that prefix alone (find_package(AtomGym)),
-#     builds and both programs run and report success;
+#     builds, and its three programs run and report success (embedded_server serves on a free
+#     loopback port);
 #  3. AtomGym::client's declared link closure holds neither AtomGym::algorithms, AtomGym::env nor
 #     box2d::box2d (downstream/CMakeLists.txt), and client_only, which links it alone, needs no
 #     Box2D library and holds no symbol of the game solver, the predictors, the planner or the
@@ -45,7 +46,7 @@ run("configuring downstream" ${CMAKE_COMMAND} -S ${DOWNSTREAM_DIR} -B ${WORK_DIR
 string(REGEX MATCH "AtomGym::client links: [^\n]*" closure "${run_output}")
 message(STATUS "${closure}")
 run("building downstream" ${CMAKE_COMMAND} --build ${WORK_DIR}/build)
-foreach(program downstream client_only)
+foreach(program downstream embedded_server client_only)
   run("running ${program}" ${WORK_DIR}/build/${program})
   if(NOT run_output MATCHES "${program}: ok")
     message(FATAL_ERROR "${program} did not report success:\n${run_output}")

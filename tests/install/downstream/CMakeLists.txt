@@ -5,11 +5,15 @@ project(atom_gym_downstream LANGUAGES C CXX)
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
-find_package(AtomGym 0.1 CONFIG REQUIRED)
+find_package(AtomGym 0.1 CONFIG REQUIRED COMPONENTS server)
 
 # The algorithm library, the simulator and the client's conversions together.
 add_executable(downstream main.cc)
 target_link_libraries(downstream PRIVATE AtomGym::algorithms AtomGym::env AtomGym::client)
+
+# The server as a library, in-process, and the client talking to it.
+add_executable(embedded_server embedded_server.cc)
+target_link_libraries(embedded_server PRIVATE AtomGym::server AtomGym::client)
 
 # The client alone: it must link without Box2D and without the algorithms. First its link
 # closure as the package declares it (static libraries: linking a library the client does not
