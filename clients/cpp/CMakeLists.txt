@@ -8,10 +8,14 @@ add_library(atom_client
   predictor_client.cc
   vector_env_client.cc
 )
-target_include_directories(atom_client PUBLIC ${PROJECT_SOURCE_DIR})
+# It links the API targets only: no Box2D, no predictor, planner or solver code (a program that
+# also runs them in-process links AtomGym::algorithms / AtomGym::env itself).
+target_include_directories(atom_client PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(atom_client
-  PUBLIC atom atom_env atom_services_proto gRPC::grpc++ absl::status absl::statusor absl::time absl::strings
-  PRIVATE atom_warnings absl::str_format)
+  PUBLIC atom_api atom_env_api atom_services_proto gRPC::grpc++ absl::status absl::statusor absl::time absl::strings
+  PRIVATE $<BUILD_INTERFACE:atom_warnings> absl::str_format)
+set_target_properties(atom_client PROPERTIES EXPORT_NAME client)
+add_library(AtomGym::client ALIAS atom_client)
 
 add_executable(atom-health atom_health_main.cc)
 target_link_libraries(atom-health PRIVATE atom_client atom_warnings CLI11::CLI11)
