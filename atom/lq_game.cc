@@ -22,6 +22,12 @@ int Sum(const std::vector<int>& m) {
 
 // A stage system this badly conditioned yields a meaningless (if finite) strategy.
 constexpr double kMinReciprocalCondition = 1e-13;
+// A player's own block of the stage system with curvature below this fraction of its control
+// cost's is shifted up to the control cost's (measured on the convergence matrix: 0.1 converges
+// where 0, 0.01 and 0.5 leave two or three exact-Hessian feedback games cycling).
+constexpr double kOwnCurvatureTrigger = 0.1;
+// A regularised feedback stage system is shifted until it is at least this well conditioned.
+constexpr double kRegularizedReciprocalCondition = 1e-8;
 
 double L1Norm(const Eigen::MatrixXd& a) {
   double norm = 0.0;
@@ -38,6 +44,13 @@ double ReciprocalCondition(const Eigen::MatrixXd& a, const Eigen::PartialPivLU<E
   if (!inverse->allFinite()) return 0.0;
   const double product = L1Norm(a) * L1Norm(*inverse);
   return product > 0.0 ? 1.0 / product : 0.0;
+}
+
+// Smallest eigenvalue of the symmetric part of a 1×1 or 2×2 block.
+double MinEigenvalue(const Eigen::Ref<const Eigen::MatrixXd>& a) {
+  if (a.rows() == 1) return a(0, 0);
+  const double b = 0.5 * (a(0, 1) + a(1, 0));
+  return 0.5 * (a(0, 0) + a(1, 1)) - std::hypot(0.5 * (a(0, 0) - a(1, 1)), b);
 }
 
 }  // namespace
@@ -71,6 +84,7 @@ LqFeedbackSolver::LqFeedbackSolver(int n, const std::vector<int>& control_dims, 
 
 absl::Status LqFeedbackSolver::Solve(const LqGame& g, LqStrategy* s) {
   const int N = static_cast<int>(m_.size());
+  regularized_stages_ = 0;
   for (int i = 0; i < N; ++i) {
     Z_[i] = g.Q[i][T_ - 1];
     zeta_[i] = g.q[i][T_ - 1];
@@ -89,10 +103,33 @@ absl::Status LqFeedbackSolver::Solve(const LqGame& g, LqStrategy* s) {
       Y_.block(o, n_, mi, 1).noalias() = Bi.transpose() * zeta_[i];
       Y_.block(o, n_, mi, 1) += g.r[i][k].segment(o, mi);
     }
+    for (int i = 0; i < N; ++i) {  // indefinite or nearly flat own curvature: see the header
+      const int o = offset_[i], mi = m_[i];
+      if (mi > 2) continue;
+      const double floor = MinEigenvalue(g.R[i][k].block(o, o, mi, mi));
+      const double own = MinEigenvalue(S_.block(o, o, mi, mi));
+      const double shift = floor - own;
+      if (own < kOwnCurvatureTrigger * floor) {
+        S_.block(o, o, mi, mi).diagonal().array() += shift;
+        ++regularized_stages_;
+      }
+    }
     lu_.compute(S_);
-    if (const double rcond = ReciprocalCondition(S_, lu_, identity_, &inverse_); !(rcond > kMinReciprocalCondition)) {
-      return absl::InternalError(
-          absl::StrCat("feedback LQ game: coupled system singular at stage ", k, " (rcond ", rcond, ")"));
+    double rcond = ReciprocalCondition(S_, lu_, identity_, &inverse_);
+    if (!(rcond > kMinReciprocalCondition)) {
+      // Near-singular (see the header): Z, ζ below stay the cost-to-go of the gains returned.
+      const double norm = L1Norm(S_);
+      for (double mu = 1e-8 * norm; !(rcond > kRegularizedReciprocalCondition); mu *= 100.0) {
+        if (!(norm > 0.0 && std::isfinite(norm)) || mu > 1e4 * norm) {  // no curvature to scale against
+          return absl::InternalError(
+              absl::StrCat("feedback LQ game: coupled system singular at stage ", k, " (rcond ", rcond, ")"));
+        }
+        S_.diagonal().array() += mu;
+        lu_.compute(S_);
+        rcond = ReciprocalCondition(S_, lu_, identity_, &inverse_);
+        S_.diagonal().array() -= mu;
+      }
+      ++regularized_stages_;
     }
     X_.noalias() = lu_.solve(Y_);
     if (!X_.allFinite()) return absl::InternalError(absl::StrCat("feedback LQ game: non-finite gains at stage ", k));
