@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 
+#include <Eigen/Eigenvalues>
+
 #include "absl/strings/str_cat.h"
 
 namespace atom {
@@ -15,8 +17,17 @@ using Clock = std::chrono::steady_clock;
 // Trust-region adaptation (see the banner of the header).
 constexpr double kReversal = -0.5;    // cosine between consecutive full steps that counts as overshoot
 constexpr double kProgress = 0.9;     // a step this much shorter than the best so far is progress
-constexpr int kStallIterations = 10;  // iterations without progress before the ceiling halves (measured:
-                                      // 10 beats 20 in the closed loop, 14 vs 19 unconverged of 1500)
+constexpr int kStallIterations = 10;  // iterations without progress before the ceiling moves (a limit cycle)
+
+// Q's diagonal block at (o, o), D×D, projected onto the positive semidefinite cone.
+template <int D>
+void ClipNegativeCurvature(int o, Eigen::MatrixXd* Q) {
+  using Block = Eigen::Matrix<double, D, D>;
+  const Block block = 0.5 * (Q->block<D, D>(o, o) + Q->block<D, D>(o, o).transpose());
+  const Eigen::SelfAdjointEigenSolver<Block> eig(block);
+  if (eig.eigenvalues().minCoeff() >= 0.0) return;
+  Q->block<D, D>(o, o) = eig.eigenvectors() * eig.eigenvalues().cwiseMax(0.0).asDiagonal() * eig.eigenvectors().transpose();
+}
 
 double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
 
@@ -60,6 +71,7 @@ IlqGameSolver::IlqGameSolver(GameSpec spec, IlqSolverParams params)
       M_(dynamics_.control_dim()),
       N_(dynamics_.num_agents()),
       T_(spec_.horizon),
+      clip_own_curvature_(spec_.costs.hessian == HessianMode::kExact && params_.nash == NashKind::kOpenLoop),
       feedback_(n_, std::vector<int>(N_, kControlDim), T_),
       open_loop_(n_, std::vector<int>(N_, kControlDim), T_) {
   lq_.Resize(n_, std::vector<int>(N_, kControlDim), T_);
@@ -122,6 +134,18 @@ void IlqGameSolver::Linearize(const Eigen::MatrixXd& states, const Eigen::Matrix
   for (int k = 0; k < T_; ++k) dynamics_.Linearize(states.col(k), controls.col(k), lq_.A[k], lq_.B[k]);
 }
 
+void IlqGameSolver::ClipOwnCurvature(int player, Eigen::MatrixXd* Q) const {
+  const int o = dynamics_.StateOffset(player);
+  switch (StateDim(dynamics_.kind(player))) {
+    case 2:
+      return ClipNegativeCurvature<2>(o, Q);
+    case 3:
+      return ClipNegativeCurvature<3>(o, Q);
+    case 4:
+      return ClipNegativeCurvature<4>(o, Q);
+  }
+}
+
 void IlqGameSolver::Quadraticize(const Eigen::MatrixXd& states, const Eigen::MatrixXd& controls,
                                  const Eigen::VectorXd& theta) {
   for (int i = 0; i < N_; ++i) {
@@ -130,6 +154,7 @@ void IlqGameSolver::Quadraticize(const Eigen::MatrixXd& states, const Eigen::Mat
       lq_.Q[i][k].setZero();
       lq_.q[i][k].setZero();
       costs_.AddStateDerivatives(i, k + 1, states.col(k + 1), theta, &lq_.Q[i][k], lq_.q[i][k]);
+      if (clip_own_curvature_) ClipOwnCurvature(i, &lq_.Q[i][k]);
       costs_.ControlDerivatives(i, controls.col(k), theta, &R2_, &r2_);
       lq_.R[i][k].block<2, 2>(o, o) = R2_;
       lq_.r[i][k].segment<2>(o) = r2_;
@@ -219,11 +244,12 @@ const GameSolution& IlqGameSolver::Solve(const Eigen::VectorXd& x0, const Eigen:
   sol.states.col(0) = x0;
   for (int k = 0; k < T_; ++k) dynamics_.Step(sol.states.col(k), sol.controls.col(k), sol.states.col(k + 1));
 
+  const double wrap = std::max(params_.min_trust_region, params_.tolerance);  // the ceiling's lowest value
   double trust_region = params_.trust_region;
   double ceiling = params_.trust_region;
   double previous_step = std::numeric_limits<double>::infinity();
-  double best_step = previous_step;
-  double best_kept_step = previous_step;
+  double best_step = previous_step;       // the shortest LQ step since the last restart
+  double best_kept_step = previous_step;  // the shortest LQ step of the solve (best_states_)
   int best_iteration = 0;
   bool quadraticized_here = false;  // lq_ holds the derivatives at the current operating point
   sol.status = SolveStatus::kMaxIterations;
@@ -253,9 +279,8 @@ const GameSolution& IlqGameSolver::Solve(const Eigen::VectorXd& x0, const Eigen:
       sol.log.push_back({it, step_norm, trust_region, 0.0});
       break;
     }
-    // Trust region: halve Δ when this step points back against the last one (it overshot);
-    // otherwise let it double, up to a ceiling that halves whenever 20 iterations pass without
-    // a 10% better step (a limit cycle through an active-set change).
+    // Trust region (the header's rule): halve Δ when this step points back against the last one,
+    // otherwise double it, under the ceiling C; a stall moves C one notch down its sawtooth.
     const double cosine = it == 0 ? 1.0
                                   : step_states_.cwiseProduct(previous_step_states_).sum() /
                                         (step_states_.norm() * previous_step_states_.norm());
@@ -264,15 +289,22 @@ const GameSolution& IlqGameSolver::Solve(const Eigen::VectorXd& x0, const Eigen:
       best_states_ = sol.states;
       best_controls_ = sol.controls;
     }
+    bool restart = false;
     if (step_norm < kProgress * best_step) {
       best_step = step_norm;
       best_iteration = it;
     } else if (it - best_iteration >= kStallIterations) {
-      ceiling = std::max(params_.min_trust_region, 0.5 * ceiling);
+      restart = true;
+      best_step = step_norm;
       best_iteration = it;
     }
-    trust_region = cosine < kReversal ? 0.5 * std::min(trust_region, previous_step) : 2.0 * trust_region;
-    trust_region = std::clamp(trust_region, params_.min_trust_region, ceiling);
+    if (restart) {
+      ceiling = 0.5 * ceiling < wrap ? params_.trust_region : 0.5 * ceiling;
+      trust_region = ceiling;
+    } else {
+      trust_region = cosine < kReversal ? 0.5 * std::min(trust_region, previous_step) : 2.0 * trust_region;
+      trust_region = std::clamp(trust_region, params_.min_trust_region, ceiling);
+    }
     previous_step = step_norm;
     previous_step_states_.swap(step_states_);
     double eta = std::min(1.0, trust_region / step_norm);

@@ -10,22 +10,30 @@
 //   4. step along the roll-out of the true dynamics u_k = ū_k − P_k(x_k − x̄_k) − η α_k with
 //      η = min(1, Δ / ‖δx*‖∞): a trust region Δ on the largest state change.
 //
-// Globalisation: an adaptive trust region, not a merit line search. Measured on the paper's
-// games (tests/atom/ilq_game_solver_test.cc): Armijo on ilqgames' merit (½Σ‖∂ℓ_i/∂u_i‖² +
-// ‖∂ℓ_i/∂x‖², costates dropped) stalls because that merit is not zero at an equilibrium
-// (reference/solver-pitfalls.md); Armijo on the Nash stationarity residual ½Σ‖g‖² (below) and
-// Deuflhard's natural monotonicity test both reject every step size on `corridor` and
-// `doorway` from the first iteration, because with Gauss–Newton cost Hessians the LQ step is not
-// a Newton step for the residual (exact Hessians make the LQ games indefinite, which is worse).
-// The iteration nevertheless converges when its steps are bounded, as ilqgames' 2020 trust
-// region does. So Δ starts at `trust_region`; it halves when a step points back against the
-// previous one (cosine < −0.5: the iteration overshot) and doubles otherwise, under a ceiling
-// that halves after 10 iterations without a 10% shorter step (a limit cycle through an active-set
-// change), never below `min_trust_region`. A solve that runs out of budget returns the iterate
-// whose LQ step was the shortest (the closest to a fixed point), with status kMaxIterations. Measured over 2 dynamics × 2 Nash kinds × 3 cost
-// variants × 4 games from cold starts, 47 of 48 converge to 1e-4 (the rule "halve when the step
-// grows" managed 39, a fixed Δ 44). Convergence is judged on ‖δx*‖∞ (metres, m/s), and the
-// first-order residual is reported with the solution.
+// Globalisation: an adaptive trust region, not a merit line search or a ratio test. Armijo on
+// ilqgames' merit (½Σ‖∂ℓ_i/∂u_i‖² + ‖∂ℓ_i/∂x‖², costates dropped) stalls because that merit is
+// not zero at an equilibrium (reference/solver-pitfalls.md); Armijo on the Nash stationarity
+// residual ½Σ‖g‖² (below), Deuflhard's natural monotonicity test, and a classical ratio update
+// on the merit ‖δx*‖∞ (achieved over predicted decrease η‖δx*‖∞, with or without rejection)
+// fail on most cold starts, because the LQ step is a Newton step for none of them (Gauss–Newton
+// cost Hessians; feedback gains held fixed). Bounded steps nevertheless converge. Rule:
+//   Δ ← Δ/2 (and ≤ ½‖δx*_prev‖∞) when a step points back against the previous one (cosine < −½:
+//   an overshoot), Δ ← 2Δ otherwise, within [min_trust_region, C];
+//   after kStallIterations without a step 10% shorter than the best since the last such event
+//   (a limit cycle), C ← C/2 — back to `trust_region` once below max(tolerance, min_trust_region)
+//   — and Δ ← C.
+// C starts at `trust_region`. The sawtooth on C tries every scale in turn: a cycle of full steps
+// needs a smaller ceiling, a radius collapsed by reversals needs to grow back (a C that only
+// halves froze the solve for good). Measured in tests/atom/solver_convergence_matrix_test.cc.
+// A solve that runs out of budget returns the iterate whose LQ step was the shortest (the
+// closest to a fixed point), with status kMaxIterations. Convergence is judged on ‖δx*‖∞
+// (metres, m/s); the first-order residual is reported with the solution.
+// Regularisation. The feedback LQ solver shifts indefinite or near-singular stage systems
+// (atom/lq_game.h) instead of failing. With exact Hessians and open-loop Nash each player's own
+// diagonal state block of Q_i is projected onto the PSD cone, which makes every player's LQ
+// subproblem convex (the agents' dynamics are decoupled); open-loop fixed points do not depend
+// on the Hessians, so the equilibria are unchanged. Feedback equilibria do depend on them (the
+// gains): Gauss–Newton and exact Hessians can reach different feedback equilibria.
 //
 // Residual. Nash stationarity with the other players' feedback gains P_j (P = 0 open-loop):
 //   λ_{i,T} = ∂ℓ_i/∂x_T,   λ_{i,k} = ∂ℓ_i/∂x_k + (A_k − Σ_{j≠i} B_{j,k} P_{j,k})ᵀ λ_{i,k+1},
@@ -124,6 +132,7 @@ class IlqGameSolver {
   // The LQ strategy (δu = −P δx − α) of the last iteration: at a converged solution P are the
   // feedback gains of the equilibrium (zero for open-loop Nash).
   const LqStrategy& strategy() const { return strategy_; }
+  const GameSolution& solution() const { return solution_; }  // the last Solve's
   const GameSpec& spec() const { return spec_; }
   const JointDynamics& dynamics() const { return dynamics_; }
   const GameCosts& costs() const { return costs_; }
@@ -136,6 +145,8 @@ class IlqGameSolver {
   void Rollout(const Eigen::VectorXd& x0, double eta, Eigen::MatrixXd* states, Eigen::MatrixXd* controls);
   void Linearize(const Eigen::MatrixXd& states, const Eigen::MatrixXd& controls);
   void Quadraticize(const Eigen::MatrixXd& states, const Eigen::MatrixXd& controls, const Eigen::VectorXd& theta);
+  // Projects player's own diagonal state block of Q (n×n) onto the positive semidefinite cone.
+  void ClipOwnCurvature(int player, Eigen::MatrixXd* Q) const;
   // Gradients only, into grad_q_/grad_r_.
   void Gradients(const Eigen::MatrixXd& states, const Eigen::MatrixXd& controls, const Eigen::VectorXd& theta);
   // max |g| of the stationarity residual from gradients q ([i][k], at x_{k+1}) and r.
@@ -148,6 +159,7 @@ class IlqGameSolver {
   JointDynamics dynamics_;
   GameCosts costs_;
   int n_, M_, N_, T_;
+  bool clip_own_curvature_;  // exact Hessians with open-loop Nash: see the banner
 
   LqGame lq_;
   LqStrategy strategy_;
