@@ -11,51 +11,16 @@
 
 #include <gtest/gtest.h>
 
-#include "atom/geometry.h"
-
+#include "tests/atom/paper_games.h"
 #include "tests/testing/allocation_counter.h"
 
 namespace atom {
 namespace {
 
-struct PaperGame {
-  std::string name;
-  std::vector<AgentState> agents;
-  std::vector<Vec2> goals;
-  ObstacleMap walls;
-  std::vector<double> theta;  // the paper's priors (authors-code-notes §1.2)
-};
-
-std::vector<PaperGame> PaperGames() {
-  std::vector<PaperGame> games;
-  games.push_back({"exchange", {{Vec2(0, 6), Vec2(0.8, 0)}, {Vec2(10, 5.8), Vec2(-1, 0)}}, {Vec2(10, 6), Vec2(0, 5.8)}, {},
-                   {0.8, 2.0, 0.8, 2.0}});
-  ObstacleMap corridor;
-  corridor.polygons = {Rectangle(0, -1, 1, 9), Rectangle(3, -1, 4, 9)};
-  games.push_back({"corridor",
-                   {{Vec2(2, 8), Vec2(0, -0.5)}, {Vec2(2.5, 1), Vec2(0, 0.5)}, {Vec2(2.5, 0), Vec2(0, 0)}},
-                   {Vec2(2, 0), Vec2(2.5, 7), Vec2(2.5, 8)},
-                   corridor,
-                   {0.8, 2.0, 0.8, 2.0, 0.8, 2.0}});
-  ObstacleMap door;
-  door.polygons = {Rectangle(2, 3.25, 3, 5), Rectangle(2, 0, 3, 1.75)};
-  games.push_back({"doorway", {{Vec2(0, 4), Vec2(0, 0)}, {Vec2(0, 1), Vec2(0, 0)}}, {Vec2(5, 4), Vec2(5, 1)}, door,
-                   {0.7, 0.8, 0.4, 2.0}});
-  return games;
-}
-
-GameSpec SpecFor(const PaperGame& g, DynamicsKind kind) {
-  GameSpec spec;
-  spec.dynamics.assign(g.goals.size(), kind);
-  spec.goals = g.goals;
-  spec.radii.assign(g.goals.size(), 0.25);
-  spec.obstacles = g.walls;
-  spec.dt = 1.0;
-  spec.horizon = 10;
-  return spec;
-}
-
-Eigen::VectorXd Theta(const PaperGame& g) { return Eigen::Map<const Eigen::VectorXd>(g.theta.data(), g.theta.size()); }
+using testing::PaperGame;
+using testing::PaperGames;
+using testing::SpecFor;
+using testing::Theta;
 
 struct Config {
   DynamicsKind dynamics;
@@ -90,8 +55,6 @@ TEST_P(SolverOnPaperGames, ConvergesFromColdStartToTightTolerance) {
 // No player lowers its own cost by a unilateral change: open-loop — the others' control
 // sequences fixed; feedback — the others keep their feedback strategies u_j = ū_j − P_j(x − x̄).
 TEST_P(SolverOnPaperGames, NoPlayerGainsByUnilateralDeviation) {
-  std::mt19937_64 rng(42);
-  std::normal_distribution<double> normal;
   for (const PaperGame& g : PaperGames()) {
     IlqSolverParams params;
     params.nash = GetParam().nash;
@@ -100,32 +63,8 @@ TEST_P(SolverOnPaperGames, NoPlayerGainsByUnilateralDeviation) {
     Eigen::MatrixXd u0;
     solver->JointState(g.agents, &x0);
     solver->ColdStartControls(g.agents, &u0);
-    const GameSolution& s = solver->Solve(x0, Theta(g), u0);
-    ASSERT_TRUE(s.converged()) << g.name;
-    const Eigen::MatrixXd xs = s.states, us = s.controls;
-    const Eigen::VectorXd costs = s.costs;
-    const LqStrategy strategy = solver->strategy();
-    const JointDynamics& dyn = solver->dynamics();
-    const int T = solver->horizon(), N = dyn.num_agents();
-    for (int i = 0; i < N; ++i) {
-      for (int trial = 0; trial < 50; ++trial) {
-        Eigen::MatrixXd delta = Eigen::MatrixXd::Zero(dyn.control_dim(), T);
-        for (int k = 0; k < T; ++k) delta.col(k).segment<2>(2 * i) << normal(rng), normal(rng);
-        delta *= 0.05 / delta.cwiseAbs().maxCoeff();
-        Eigen::MatrixXd x(dyn.state_dim(), T + 1), u(dyn.control_dim(), T);
-        x.col(0) = x0;
-        for (int k = 0; k < T; ++k) {
-          u.col(k) = us.col(k);
-          if (params.nash == NashKind::kFeedback) u.col(k) -= strategy.P[k] * (x.col(k) - xs.col(k));
-          u.col(k).segment<2>(2 * i) = us.col(k).segment<2>(2 * i) + delta.col(k).segment<2>(2 * i);
-          dyn.Step(x.col(k), u.col(k), x.col(k + 1));
-        }
-        Eigen::VectorXd deviated(N);
-        solver->costs().TrajectoryCosts(x, u, Theta(g), deviated);
-        EXPECT_GE(deviated[i], costs[i] - 1e-6 * std::max(1.0, std::abs(costs[i])))
-            << g.name << " player " << i << " trial " << trial;
-      }
-    }
+    ASSERT_TRUE(solver->Solve(x0, Theta(g), u0).converged()) << g.name;
+    EXPECT_LE(testing::LargestUnilateralGain(*solver, x0, Theta(g)), 1e-6) << g.name;
   }
 }
 
