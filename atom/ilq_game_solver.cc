@@ -75,6 +75,7 @@ IlqGameSolver::IlqGameSolver(GameSpec spec, IlqSolverParams params)
       feedback_(n_, std::vector<int>(N_, kControlDim), T_),
       open_loop_(n_, std::vector<int>(N_, kControlDim), T_) {
   lq_.Resize(n_, std::vector<int>(N_, kControlDim), T_);
+  feedback_.set_regularize_own_blocks(true);  // acts only with exact Hessians (Gauss–Newton keeps Z_i ⪰ 0)
   strategy_.Resize(n_, M_, T_);
   solution_.states = Eigen::MatrixXd::Zero(n_, T_ + 1);
   solution_.controls = Eigen::MatrixXd::Zero(M_, T_);

@@ -103,7 +103,7 @@ absl::Status LqFeedbackSolver::Solve(const LqGame& g, LqStrategy* s) {
       Y_.block(o, n_, mi, 1).noalias() = Bi.transpose() * zeta_[i];
       Y_.block(o, n_, mi, 1) += g.r[i][k].segment(o, mi);
     }
-    for (int i = 0; i < N; ++i) {  // indefinite or nearly flat own curvature: see the header
+    for (int i = 0; regularize_own_blocks_ && i < N; ++i) {  // indefinite or nearly flat own curvature: see the header
       const int o = offset_[i], mi = m_[i];
       if (mi > 2) continue;
       const double floor = MinEigenvalue(g.R[i][k].block(o, o, mi, mi));

@@ -61,18 +61,20 @@ struct LqStrategy {
 class LqFeedbackSolver {
  public:
   LqFeedbackSolver(int n, const std::vector<int>& control_dims, int stages);
-  // Regularised stage systems: a player's own block of S (m_i ≤ 2) whose smallest eigenvalue is
-  // below 0.1·λ_min(R_ii) is shifted up to λ_min(R_ii) (with an indefinite Z_i the stage
-  // minimisation would be a saddle); a near-singular S (rcond ≤ 1e-13) gets μI, μ growing ×100 from 1e-8·‖S‖₁ until
-  // rcond > 1e-8. Z, ζ stay the cost-to-go of the gains returned. Both never act when every
-  // Q ⪰ 0 and R_ii ≻ 0. Fails (InternalError) only if S = 0, μ passes 10⁴‖S‖₁ or the result is
-  // not finite.
+  // Regularised stage systems: a near-singular S (rcond ≤ 1e-13) gets μI, μ growing ×100 from
+  // 1e-8·‖S‖₁ until rcond > 1e-8; with set_regularize_own_blocks(true), before that, a player's
+  // own block of S (m_i ≤ 2) whose smallest eigenvalue is below 0.1·λ_min(R_ii) is shifted up to
+  // λ_min(R_ii) (with an indefinite Z_i the player's stage minimisation would be a saddle). Z, ζ
+  // stay the cost-to-go of the gains returned. Neither acts when every Q ⪰ 0 and R_ii ≻ 0. Fails
+  // (InternalError) only if S = 0, μ passes 10⁴‖S‖₁ or the result is not finite.
   absl::Status Solve(const LqGame& game, LqStrategy* strategy);
   int regularized_stages() const { return regularized_stages_; }  // shifts made by the last Solve
+  void set_regularize_own_blocks(bool on) { regularize_own_blocks_ = on; }
 
  private:
   int n_, M_, T_;
   int regularized_stages_ = 0;
+  bool regularize_own_blocks_ = false;
   std::vector<int> m_, offset_;
   std::vector<Eigen::MatrixXd> Z_;  // per player
   std::vector<Eigen::VectorXd> zeta_;
