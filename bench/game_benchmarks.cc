@@ -2,6 +2,7 @@
 //   BM_GameSolve/exchange, /corridor   a warm-started solve: the paper's game one step after a
 //                                      cold solve, from the shifted previous equilibrium
 //   BM_GameSolve/agents:N              N agents swapping places across a circle (N = 2..8)
+//   BM_GameSolveCold/*_authors         a cold solve of the authors' model (below); s_per_iteration
 //   BM_AtomObserve/exchange, /corridor one Observe: UKF update (2L+1 sigma-point solves) and the
 //                                      prediction, cycling through a recorded round
 #include <benchmark/benchmark.h>
@@ -70,6 +71,44 @@ void BM_GameSolveScenario(benchmark::State& state, const char* name) {
 }
 BENCHMARK_CAPTURE(BM_GameSolveScenario, exchange, "exchange")->Name("BM_GameSolve/exchange")->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_GameSolveScenario, corridor, "corridor")->Name("BM_GameSolve/corridor")->Unit(benchmark::kMicrosecond);
+
+// A cold solve on the authors' model (AuthorsGameCostParams, double integrator, feedback Nash,
+// exact Hessians) from zero controls, as ilqgames is run: the time to converge and per iteration.
+void BM_GameSolveCold(benchmark::State& state, const char* name) {
+  const env::ScenarioSpec scenario = env::LoadScenario(name).value();
+  const SceneSpec scene = env::MakeSceneSpec(scenario, 10);
+  GameSpec game = SceneGame(scene);
+  game.dynamics.assign(scene.num_agents(), DynamicsKind::kDoubleIntegrator);
+  game.costs = AuthorsGameCostParams();
+  game.costs.hessian = HessianMode::kExact;
+  std::vector<AgentState> agents;
+  Eigen::VectorXd theta(2 * scene.num_agents());
+  for (size_t i = 0; i < scenario.agents.size(); ++i) {
+    const env::AgentSpec& a = scenario.agents[i];
+    agents.push_back({a.start, Vec2::Zero()});
+    theta.segment<2>(2 * i) << a.belief_prior->v_max, a.belief_prior->preferred_distance;
+  }
+  IlqSolverParams params;
+  params.nash = NashKind::kFeedback;
+  params.max_iterations = 2000;
+  auto solver = IlqGameSolver::Create(game, params).value();
+  Eigen::VectorXd x0;
+  solver->JointState(agents, &x0);
+  const Eigen::MatrixXd zero = Eigen::MatrixXd::Zero(solver->dynamics().control_dim(), game.horizon);
+  int iterations = 0, converged = 0;
+  for (auto _ : state) {
+    const GameSolution& s = solver->Solve(x0, theta, zero);
+    iterations += s.iterations;
+    converged += s.converged();
+    benchmark::DoNotOptimize(s.states.data());
+  }
+  state.counters["iterations"] = benchmark::Counter(iterations, benchmark::Counter::kAvgIterations);
+  state.counters["converged"] = benchmark::Counter(converged, benchmark::Counter::kAvgIterations);
+  state.counters["s_per_iteration"] =
+      benchmark::Counter(iterations, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+BENCHMARK_CAPTURE(BM_GameSolveCold, exchange, "exchange")->Name("BM_GameSolveCold/exchange_authors")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_GameSolveCold, corridor, "corridor")->Name("BM_GameSolveCold/corridor_authors")->Unit(benchmark::kMillisecond);
 
 void BM_GameSolveAgents(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
