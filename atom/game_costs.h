@@ -75,7 +75,11 @@ struct GameCostParams {
   HessianMode hessian = HessianMode::kGaussNewton;
 };
 
-// The authors' game: quadratic time-weighted goal, speed weight 1000, plain hinges.
+// The authors' game: quadratic time-weighted goal, speed weight 1000, plain hinges. With feedback
+// Nash the equilibrium reached depends on `hessian` (the feedback gains come from the Hessians):
+// on `exchange` Gauss–Newton and exact Hessians can end on opposite passing sides (measured: single
+// integrator from continued velocities; also the project's costs with a double integrator from
+// zero controls), though not always (double integrator from zero controls: the same side).
 GameCostParams AuthorsGameCostParams();
 
 // Everything that defines one game except θ and the initial state.

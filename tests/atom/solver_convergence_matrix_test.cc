@@ -4,7 +4,10 @@
 // feedback} Nash × {Gauss–Newton, exact} Hessians: 48 solves, 44 of which converge to a point
 // that passes the numerical Nash check. The four exceptions are listed in Exception() with what
 // was measured; the test holds them to what they are (an honest max_iterations, or a converged
-// saddle), so a change that fixes or breaks one shows here. Runs in about 1.5 s (release).
+// saddle), so a change that fixes or breaks one shows here. Runs in about 1 s (release).
+// Fragile entries: the corridor double-integrator feedback exact-Hessian solves converge after
+// 193 (authors') and 697 (project) iterations, but depend on rounding — evaluating the feedback
+// recursion's products coefficient-wise (Eigen lazyProduct) instead made both cycle for 1000.
 #include <cstdio>
 #include <string>
 
