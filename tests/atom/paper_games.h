@@ -1,5 +1,5 @@
 // The paper's games for the solver tests (exchange, corridor, doorway: starts, goals, walls and
-// the paper's θ priors, authors-code-notes §1.2), and the numerical Nash check.
+// the paper's θ priors, docs/authors-code.md §1.2), and the numerical Nash check.
 #pragma once
 
 #include <algorithm>
