@@ -14,3 +14,4 @@ atom_add_test(cost_model_test cost_model_test.cc LIBS atom)
 # Shortest paths around walls (atom/navigation.h) and the fork-join pool (atom/thread_pool.h).
 atom_add_test(navigation_test navigation_test.cc LIBS atom)
 atom_add_test(thread_pool_test thread_pool_test.cc LIBS atom)
+atom_add_test(solver_convergence_matrix_test solver_convergence_matrix_test.cc LIBS atom)
