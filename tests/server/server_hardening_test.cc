@@ -446,7 +446,9 @@ TEST(ServerStreamsTest, StreamsBeyondMaxStreamsAreResourceExhausted) {
     stream->WritesDone();
     EXPECT_TRUE(stream->Finish().ok());
   }
-  // Closed streams free their places.
+  // Closed streams free their places: when gRPC has run their OnDone, which can be just after
+  // the client read the status.
+  ASSERT_TRUE(testing::WaitFor([&] { return server->server->stats().streams == 0; }));
   auto again_context = connection->NewContext();
   auto again = stub->StepStream(again_context.get());
   again->WritesDone();
