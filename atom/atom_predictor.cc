@@ -13,7 +13,8 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 absl::Status CheckPositive(double v, const char* name) {
-  if (!(v > 0.0 && std::isfinite(v))) return absl::InvalidArgumentError(absl::StrCat("atom params: ", name, " must be > 0"));
+  if (!(v > 0.0 && std::isfinite(v)))
+    return absl::InvalidArgumentError(absl::StrCat("atom params: ", name, " must be > 0"));
   return absl::OkStatus();
 }
 
@@ -23,8 +24,8 @@ absl::StatusOr<std::unique_ptr<AtomPredictor>> AtomPredictor::Create(const Scene
                                                                      const AtomPredictorParams& params) {
   if (absl::Status s = ValidateScene(scene); !s.ok()) return s;
   if (!params.priors.empty() && static_cast<int>(params.priors.size()) != scene.num_agents()) {
-    return absl::InvalidArgumentError(absl::StrCat("atom params: ", params.priors.size(), " priors for ",
-                                                   scene.num_agents(), " agents"));
+    return absl::InvalidArgumentError(
+        absl::StrCat("atom params: ", params.priors.size(), " priors for ", scene.num_agents(), " agents"));
   }
   for (const auto& [value, name] : std::vector<std::pair<double, const char*>>{
            {params.prior_sd.v_max, "prior_sd.v_max"},
@@ -40,7 +41,8 @@ absl::StatusOr<std::unique_ptr<AtomPredictor>> AtomPredictor::Create(const Scene
       !(params.theta_max.preferred_distance > params.theta_min.preferred_distance)) {
     return absl::InvalidArgumentError("atom params: need 0 <= theta_min < theta_max");
   }
-  if (params.threads < 1 || params.threads > 64) return absl::InvalidArgumentError("atom params: threads must be in 1..64");
+  if (params.threads < 1 || params.threads > 64)
+    return absl::InvalidArgumentError("atom params: threads must be in 1..64");
   auto predictor = std::unique_ptr<AtomPredictor>(new AtomPredictor(scene, params));
   if (absl::Status s = predictor->Initialize(); !s.ok()) return s;
   return predictor;
@@ -76,7 +78,7 @@ absl::Status AtomPredictor::Initialize() {
   const int L = 2 * N;
   Eigen::VectorXd prior(L), lower(L), upper(L), p0(L), q(L);
   for (int i = 0; i < N; ++i) {
-    const BehaviourParams& b = !params_.priors.empty()           ? params_.priors[i]
+    const BehaviourParams& b = !params_.priors.empty()                ? params_.priors[i]
                                : scene_.kinds[i] == AgentKind::kRobot ? params_.robot_prior
                                                                       : params_.human_prior;
     prior.segment<2>(2 * i) << b.v_max, b.preferred_distance;
@@ -158,7 +160,8 @@ absl::Status AtomPredictor::UpdateBelief(const JointObservation& obs, const Inte
     if (interrupt.Stopped()) return;  // skipped
     IlqGameSolver& solver = *sigma_solvers_[worker];
     const GameSolution& s = solver.Solve(previous_state_, sigmas.col(j), previous_controls_, &interrupt);
-    if (s.status == SolveStatus::kCancelled || (s.status == SolveStatus::kMaxTime && interrupt.reason() != StopReason::kNone)) {
+    if (s.status == SolveStatus::kCancelled ||
+        (s.status == SolveStatus::kMaxTime && interrupt.reason() != StopReason::kNone)) {
       return;  // cut short
     }
     sigma_state_[j] = s.converged() ? 1 : 2;
@@ -186,7 +189,8 @@ absl::StatusOr<Prediction> AtomPredictor::Observe(const JointObservation& obs) {
   return ObserveInterruptible(obs, never);
 }
 
-absl::StatusOr<Prediction> AtomPredictor::ObserveInterruptible(const JointObservation& obs, const Interrupt& interrupt) {
+absl::StatusOr<Prediction> AtomPredictor::ObserveInterruptible(const JointObservation& obs,
+                                                               const Interrupt& interrupt) {
   const Clock::time_point start = Clock::now();
   if (absl::Status s = ValidateObservation(scene_, obs); !s.ok()) return s;
   IlqGameSolver& solver = *predictor_solver_;
@@ -205,8 +209,9 @@ absl::StatusOr<Prediction> AtomPredictor::ObserveInterruptible(const JointObserv
           elapsed(), completed, sigma_count));
     }
     if (interrupt.reason() == StopReason::kDeadline) {
-      belief_error = absl::StrFormat("the deadline passed with %d of %d sigma-point solves done (abandoned after %.3f s, θ̂ unchanged)",
-                                     completed, sigma_count, elapsed());
+      belief_error = absl::StrFormat(
+          "the deadline passed with %d of %d sigma-point solves done (abandoned after %.3f s, θ̂ unchanged)", completed,
+          sigma_count, elapsed());
     } else if (!s.ok()) {
       belief_error = std::string(s.message());
     } else {
@@ -250,9 +255,9 @@ absl::StatusOr<Prediction> AtomPredictor::ObserveInterruptible(const JointObserv
   std::string& message = prediction.solver.message;
   if (!belief_error.empty()) message = "belief update skipped: " + belief_error;
   if (prediction_cut) {
-    absl::StrAppend(&message, message.empty() ? "" : "; ", "the deadline stopped the prediction solve after ",
-                    s.iterations, s.iterations == 0 ? " iterations (its warm start returned)"
-                                                    : " iteration(s) (the best iterate returned)");
+    absl::StrAppend(
+        &message, message.empty() ? "" : "; ", "the deadline stopped the prediction solve after ", s.iterations,
+        s.iterations == 0 ? " iterations (its warm start returned)" : " iteration(s) (the best iterate returned)");
   }
   if (!s.message.empty()) absl::StrAppend(&message, message.empty() ? "" : "; ", s.message);
 

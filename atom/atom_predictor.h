@@ -67,16 +67,16 @@ struct AtomPredictorParams {
   BehaviourParams human_prior = {0.8, 2.0};
   BehaviourParams robot_prior = {0.8, 2.0};
   std::vector<BehaviourParams> priors;
-  BehaviourParams prior_sd = {0.3, 0.5};          // initial covariance P0 = diag(sd²)
-  BehaviourParams process_sd = {0.03, 0.05};      // per step: Q = diag(sd²)
-  double position_noise_sd = 0.1;                 // m,   measurement noise R
-  double velocity_noise_sd = 0.2;                 // m/s
+  BehaviourParams prior_sd = {0.3, 0.5};      // initial covariance P0 = diag(sd²)
+  BehaviourParams process_sd = {0.03, 0.05};  // per step: Q = diag(sd²)
+  double position_noise_sd = 0.1;             // m,   measurement noise R
+  double velocity_noise_sd = 0.2;             // m/s
   BehaviourParams theta_min = {0.05, 0.0};
   BehaviourParams theta_max = {3.0, 6.0};
   UkfParams ukf = {0.5, 2.0, 0.0};
-  bool adapt = true;                      // false: game_static
+  bool adapt = true;                        // false: game_static
   bool reset_covariance_each_step = false;  // the authors' variant: P ← P0 before every update
-  int threads = 1;                        // sigma-point solves in parallel (1 = inline)
+  int threads = 1;                          // sigma-point solves in parallel (1 = inline)
 };
 
 class AtomPredictor final : public Predictor {
@@ -113,8 +113,8 @@ class AtomPredictor final : public Predictor {
 
   bool has_previous_ = false;
   int step_ = 0;
-  Eigen::VectorXd previous_state_;     // joint game state x_{t-1}
-  Eigen::MatrixXd previous_controls_;  // the equilibrium controls predicted from x_{t-1}
+  Eigen::VectorXd previous_state_;        // joint game state x_{t-1}
+  Eigen::MatrixXd previous_controls_;     // the equilibrium controls predicted from x_{t-1}
   Eigen::VectorXd previous_measurement_;  // h(θ̂_{t-1}) of that prediction: the centre sigma point's
   Eigen::VectorXd previous_theta_;        // the θ it was solved with
   Eigen::MatrixXd warm_, sigma_measurements_;

@@ -37,8 +37,9 @@ ObserveCost EstimateAtomObserveCost(const SceneSpec& scene, const AtomPredictorP
   const int threads = std::max(params.threads, 1);
   cost.sigma_rounds = (cost.sigma_solves + threads - 1) / threads;
   cost.least_s = cost.iteration_s * (cost.sigma_rounds + 1);
-  cost.worst_s = cost.sigma_rounds * SolveSeconds(cost.iteration_s, params.sigma_max_iterations, params.solver.max_time_s) +
-                 SolveSeconds(cost.iteration_s, params.solver.max_iterations, params.solver.max_time_s);
+  cost.worst_s =
+      cost.sigma_rounds * SolveSeconds(cost.iteration_s, params.sigma_max_iterations, params.solver.max_time_s) +
+      SolveSeconds(cost.iteration_s, params.solver.max_iterations, params.solver.max_time_s);
   return cost;
 }
 

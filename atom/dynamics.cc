@@ -149,8 +149,8 @@ void JointDynamics::Linearize(const Eigen::Ref<const Eigen::VectorXd>& x, const 
   }
 }
 
-Vec2 JointDynamics::NextVelocity(const Eigen::Ref<const Eigen::VectorXd>& x,
-                                 const Eigen::Ref<const Eigen::VectorXd>& u, int agent) const {
+Vec2 JointDynamics::NextVelocity(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
+                                 int agent) const {
   return atom::NextVelocity(kinds_[agent], x.data() + state_offset_[agent], u.data() + ControlOffset(agent), dt_);
 }
 

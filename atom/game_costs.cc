@@ -59,16 +59,18 @@ absl::Status ValidateGameSpec(const GameSpec& spec) {
   if (!(spec.dt > 0.0 && std::isfinite(spec.dt))) return absl::InvalidArgumentError("game.dt must be > 0");
   if (spec.horizon < 1) return absl::InvalidArgumentError("game.horizon must be >= 1");
   const GameWeights& w = spec.costs.weights;
-  for (double v : {w.goal, w.speed, w.proximity, w.obstacle, spec.costs.obstacle_margin,
-                   spec.costs.activation_smoothing}) {
-    if (!(v >= 0.0 && std::isfinite(v))) return absl::InvalidArgumentError("game.costs: weights and margins must be finite and >= 0");
+  for (double v :
+       {w.goal, w.speed, w.proximity, w.obstacle, spec.costs.obstacle_margin, spec.costs.activation_smoothing}) {
+    if (!(v >= 0.0 && std::isfinite(v)))
+      return absl::InvalidArgumentError("game.costs: weights and margins must be finite and >= 0");
   }
   if (!(w.control > 0.0 && std::isfinite(w.control))) {
     return absl::InvalidArgumentError("game.costs.weights.control must be > 0 (R ≻ 0)");
   }
   if (!(spec.costs.goal_epsilon > 0.0)) return absl::InvalidArgumentError("game.costs.goal_epsilon must be > 0");
   for (const Polygon& p : spec.obstacles.polygons) {
-    if (!IsConvexCcw(p)) return absl::InvalidArgumentError("game.obstacles: polygons must be convex and counter-clockwise");
+    if (!IsConvexCcw(p))
+      return absl::InvalidArgumentError("game.obstacles: polygons must be convex and counter-clockwise");
   }
   return absl::OkStatus();
 }

@@ -67,10 +67,10 @@ struct GameWeights {
 struct GameCostParams {
   GameWeights weights;
   GoalCostShape goal_shape = GoalCostShape::kDistance;  // authors: kQuadratic
-  double goal_epsilon = 0.2;        // m, smoothing of the distance-shaped goal near the goal
-  bool goal_time_weighted = true;   // ω_k = k/T
-  double obstacle_margin = 0.1;     // m, added to the agent radius
-  double activation_smoothing = 0.1;  // δ of h, in the unit of each violation (m/s or m); 0 = exact hinge
+  double goal_epsilon = 0.2;                            // m, smoothing of the distance-shaped goal near the goal
+  bool goal_time_weighted = true;                       // ω_k = k/T
+  double obstacle_margin = 0.1;                         // m, added to the agent radius
+  double activation_smoothing = 0.1;   // δ of h, in the unit of each violation (m/s or m); 0 = exact hinge
   bool route_around_obstacles = true;  // goal distance around the walls (navigation.h) instead of straight
   HessianMode hessian = HessianMode::kGaussNewton;
 };
@@ -108,15 +108,14 @@ class GameCosts {
   GameCosts(const GameSpec& spec, const JointDynamics& dynamics);
 
   // ℓ_i(x_k, k), k = 1..T.
-  double StateCost(int player, int k, const Eigen::Ref<const Eigen::VectorXd>& x,
-                   const Eigen::VectorXd& theta) const;
+  double StateCost(int player, int k, const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::VectorXd& theta) const;
   // ℓ^u_i(x_k, u_k), k = 0..T-1 (depends on u_i only).
   double ControlCost(int player, const Eigen::Ref<const Eigen::VectorXd>& u, const Eigen::VectorXd& theta) const;
 
   // Adds ∂ℓ_i/∂x into q and (if Q != nullptr) ∂²ℓ_i/∂x² into Q. Q (n×n) and q (n) must be
   // sized by the caller; they are accumulated into, not overwritten.
-  void AddStateDerivatives(int player, int k, const Eigen::Ref<const Eigen::VectorXd>& x,
-                           const Eigen::VectorXd& theta, Eigen::MatrixXd* Q, Eigen::Ref<Eigen::VectorXd> q) const;
+  void AddStateDerivatives(int player, int k, const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::VectorXd& theta,
+                           Eigen::MatrixXd* Q, Eigen::Ref<Eigen::VectorXd> q) const;
   // Overwrites r (2) and, if R != nullptr, R (2×2) with the derivatives of ℓ^u_i w.r.t. u_i.
   void ControlDerivatives(int player, const Eigen::Ref<const Eigen::VectorXd>& u, const Eigen::VectorXd& theta,
                           Eigen::Matrix2d* R, Eigen::Vector2d* r) const;

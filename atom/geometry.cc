@@ -14,8 +14,7 @@ bool SegmentsIntersect(const Vec2& a0, const Vec2& a1, const Vec2& b0, const Vec
   const double d2 = Cross(a1 - a0, b1 - a0);
   const double d3 = Cross(b1 - b0, a0 - b0);
   const double d4 = Cross(b1 - b0, a1 - b0);
-  return ((d1 > 0) != (d2 > 0)) && ((d3 > 0) != (d4 > 0)) && d1 != 0 && d2 != 0 && d3 != 0 &&
-         d4 != 0;
+  return ((d1 > 0) != (d2 > 0)) && ((d3 > 0) != (d4 > 0)) && d1 != 0 && d2 != 0 && d3 != 0 && d4 != 0;
 }
 
 }  // namespace
@@ -103,8 +102,8 @@ double SweptClearance(const ObstacleMap& map, const Vec2& p0, const Vec2& p1) {
   double clearance = std::numeric_limits<double>::infinity();
   for (const Polygon& polygon : map.polygons) {
     if (ContainsPoint(polygon, p0) || ContainsPoint(polygon, p1)) {
-      clearance = std::min({clearance, SignedDistanceToPolygon(polygon, p0).distance,
-                            SignedDistanceToPolygon(polygon, p1).distance});
+      clearance = std::min(
+          {clearance, SignedDistanceToPolygon(polygon, p0).distance, SignedDistanceToPolygon(polygon, p1).distance});
       continue;
     }
     const auto& v = polygon.vertices;

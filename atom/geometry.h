@@ -13,7 +13,7 @@
 namespace atom {
 
 struct ObstacleDistance {
-  double distance = 0.0;       // signed: negative inside a polygon
+  double distance = 0.0;         // signed: negative inside a polygon
   Vec2 gradient = Vec2::Zero();  // ∂distance/∂p, unit length
   Vec2 closest = Vec2::Zero();   // closest boundary point
 };

@@ -26,7 +26,8 @@ void ClipNegativeCurvature(int o, Eigen::MatrixXd* Q) {
   const Block block = 0.5 * (Q->block<D, D>(o, o) + Q->block<D, D>(o, o).transpose());
   const Eigen::SelfAdjointEigenSolver<Block> eig(block);
   if (eig.eigenvalues().minCoeff() >= 0.0) return;
-  Q->block<D, D>(o, o) = eig.eigenvectors() * eig.eigenvalues().cwiseMax(0.0).asDiagonal() * eig.eigenvectors().transpose();
+  Q->block<D, D>(o, o) =
+      eig.eigenvectors() * eig.eigenvalues().cwiseMax(0.0).asDiagonal() * eig.eigenvectors().transpose();
 }
 
 double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
@@ -210,8 +211,7 @@ double IlqGameSolver::StepNorm(const LqStrategy& step) {
   return norm;
 }
 
-void IlqGameSolver::Rollout(const Eigen::VectorXd& x0, double eta, Eigen::MatrixXd* states,
-                            Eigen::MatrixXd* controls) {
+void IlqGameSolver::Rollout(const Eigen::VectorXd& x0, double eta, Eigen::MatrixXd* states, Eigen::MatrixXd* controls) {
   states->col(0) = x0;
   for (int k = 0; k < T_; ++k) {
     dx_ = states->col(k) - solution_.states.col(k);
@@ -236,7 +236,8 @@ const GameSolution& IlqGameSolver::Solve(const Eigen::VectorXd& x0, const Eigen:
     return sol;
   };
   if (x0.size() != n_ || !x0.allFinite()) return fail(absl::StrCat("x0: need ", n_, " finite entries"));
-  if (theta.size() != 2 * N_ || !theta.allFinite()) return fail(absl::StrCat("theta: need ", 2 * N_, " finite entries"));
+  if (theta.size() != 2 * N_ || !theta.allFinite())
+    return fail(absl::StrCat("theta: need ", 2 * N_, " finite entries"));
   if (initial_controls.rows() != M_ || initial_controls.cols() != T_ || !initial_controls.allFinite()) {
     return fail(absl::StrCat("initial_controls: need ", M_, "x", T_, " finite entries"));
   }
@@ -269,7 +270,7 @@ const GameSolution& IlqGameSolver::Solve(const Eigen::VectorXd& x0, const Eigen:
     Quadraticize(sol.states, sol.controls, theta);
     quadraticized_here = true;
     const absl::Status lq = params_.nash == NashKind::kFeedback ? feedback_.Solve(lq_, &strategy_)
-                                                                 : open_loop_.Solve(lq_, zero_x_, &strategy_);
+                                                                : open_loop_.Solve(lq_, zero_x_, &strategy_);
     ++sol.iterations;
     if (!lq.ok()) return fail(std::string(lq.message()));
     const double step_norm = StepNorm(strategy_);

@@ -83,7 +83,7 @@ std::string_view SolveStatusName(SolveStatus status);
 struct IlqSolverParams {
   NashKind nash = NashKind::kOpenLoop;  // the paper's; kFeedback is the authors' code
   int max_iterations = 200;
-  double max_time_s = 0.0;     // wall-time budget per Solve; 0 = none
+  double max_time_s = 0.0;         // wall-time budget per Solve; 0 = none
   double tolerance = 1e-4;         // converged when the full step moves no state entry by more (m, m/s)
   double trust_region = 1.0;       // initial and largest Δ: state change (∞-norm) a step may make
   double min_trust_region = 1e-6;  // Δ is never halved below this
@@ -101,11 +101,11 @@ struct GameSolution {
   Eigen::MatrixXd controls;  // M × T;     column k = joint control over [t_k, t_{k+1})
   Eigen::VectorXd costs;     // J_i per player at the returned trajectory
   SolveStatus status = SolveStatus::kMaxIterations;
-  int iterations = 0;        // LQ solves performed
-  double residual = 0.0;     // max |g| (Nash stationarity) at the returned trajectory
-  double step_norm = 0.0;    // ‖δx*‖∞ of the last LQ step: how far from the fixed point
+  int iterations = 0;      // LQ solves performed
+  double residual = 0.0;   // max |g| (Nash stationarity) at the returned trajectory
+  double step_norm = 0.0;  // ‖δx*‖∞ of the last LQ step: how far from the fixed point
   double solve_time_s = 0.0;
-  std::string message;       // what failed, for kNumericalFailure
+  std::string message;  // what failed, for kNumericalFailure
   std::vector<IterationRecord> log;
 
   bool converged() const { return status == SolveStatus::kConverged; }
@@ -150,7 +150,8 @@ class IlqGameSolver {
   // Gradients only, into grad_q_/grad_r_.
   void Gradients(const Eigen::MatrixXd& states, const Eigen::MatrixXd& controls, const Eigen::VectorXd& theta);
   // max |g| of the stationarity residual from gradients q ([i][k], at x_{k+1}) and r.
-  double Residual(const std::vector<std::vector<Eigen::VectorXd>>& q, const std::vector<std::vector<Eigen::VectorXd>>& r);
+  double Residual(const std::vector<std::vector<Eigen::VectorXd>>& q,
+                  const std::vector<std::vector<Eigen::VectorXd>>& r);
   // ‖δx‖∞ of the linear roll-out of δu = −P δx − α from δx_0 = 0.
   double StepNorm(const LqStrategy& step);
 

@@ -76,11 +76,26 @@ void LqStrategy::Resize(int state_dim, int control_dim, int stages) {
 }
 
 LqFeedbackSolver::LqFeedbackSolver(int n, const std::vector<int>& control_dims, int stages)
-    : n_(n), M_(Sum(control_dims)), T_(stages), m_(control_dims), offset_(Offsets(control_dims)),
+    : n_(n),
+      M_(Sum(control_dims)),
+      T_(stages),
+      m_(control_dims),
+      offset_(Offsets(control_dims)),
       Z_(control_dims.size(), Eigen::MatrixXd::Zero(n, n)),
       zeta_(control_dims.size(), Eigen::VectorXd::Zero(n)),
-      S_(M_, M_), Y_(M_, n + 1), X_(M_, n + 1), F_(n, n), ZB_(n, M_), tmp_nn_(n, n), tmp_Mn_(M_, n),
-      beta_(n), tmp_n_(n), tmp_M_(M_), identity_(Eigen::MatrixXd::Identity(M_, M_)), inverse_(M_, M_), lu_(M_) {}
+      S_(M_, M_),
+      Y_(M_, n + 1),
+      X_(M_, n + 1),
+      F_(n, n),
+      ZB_(n, M_),
+      tmp_nn_(n, n),
+      tmp_Mn_(M_, n),
+      beta_(n),
+      tmp_n_(n),
+      tmp_M_(M_),
+      identity_(Eigen::MatrixXd::Identity(M_, M_)),
+      inverse_(M_, M_),
+      lu_(M_) {}
 
 absl::Status LqFeedbackSolver::Solve(const LqGame& g, LqStrategy* s) {
   const int N = static_cast<int>(m_.size());
@@ -162,14 +177,27 @@ absl::Status LqFeedbackSolver::Solve(const LqGame& g, LqStrategy* s) {
 }
 
 LqOpenLoopSolver::LqOpenLoopSolver(int n, const std::vector<int>& control_dims, int stages)
-    : n_(n), M_(Sum(control_dims)), T_(stages), m_(control_dims), offset_(Offsets(control_dims)),
+    : n_(n),
+      M_(Sum(control_dims)),
+      T_(stages),
+      m_(control_dims),
+      offset_(Offsets(control_dims)),
       Mx_(control_dims.size(), std::vector<Eigen::MatrixXd>(stages + 1, Eigen::MatrixXd::Zero(n, n))),
       mx_(control_dims.size(), std::vector<Eigen::VectorXd>(stages + 1, Eigen::VectorXd::Zero(n))),
-      LinvA_(stages, Eigen::MatrixXd::Zero(n, n)), Linvc_(stages, Eigen::VectorXd::Zero(n)),
+      LinvA_(stages, Eigen::MatrixXd::Zero(n, n)),
+      Linvc_(stages, Eigen::VectorXd::Zero(n)),
       lu_(stages, Eigen::PartialPivLU<Eigen::MatrixXd>(n)),
-      Lambda_(n, n), identity_(Eigen::MatrixXd::Identity(n, n)), inverse_(n, n), tmp_nn_(n, n),
-      tmp_mn_(Sum(control_dims), n), c_(n), x0_(Eigen::VectorXd::Zero(n)), x_(n),
-      xn_(n), tmp_n_(n), tmp_m_(Sum(control_dims)) {
+      Lambda_(n, n),
+      identity_(Eigen::MatrixXd::Identity(n, n)),
+      inverse_(n, n),
+      tmp_nn_(n, n),
+      tmp_mn_(Sum(control_dims), n),
+      c_(n),
+      x0_(Eigen::VectorXd::Zero(n)),
+      x_(n),
+      xn_(n),
+      tmp_n_(n),
+      tmp_m_(Sum(control_dims)) {
   for (int mi : control_dims) {
     Rinv_.emplace_back(stages, Eigen::MatrixXd::Zero(mi, mi));
     RinvBt_.emplace_back(stages, Eigen::MatrixXd::Zero(mi, n));
@@ -190,7 +218,8 @@ absl::Status LqOpenLoopSolver::Solve(const LqGame& g, const Eigen::VectorXd& x0,
       const auto Bj = B.middleCols(o, mj);
       llt_.compute(g.R[j][k].block(o, o, mj, mj));
       if (llt_.info() != Eigen::Success) {
-        return absl::InternalError(absl::StrCat("open-loop LQ game: R of player ", j, " not positive definite at stage ", k));
+        return absl::InternalError(
+            absl::StrCat("open-loop LQ game: R of player ", j, " not positive definite at stage ", k));
       }
       Rinv_[j][k].setIdentity();
       llt_.solveInPlace(Rinv_[j][k]);
@@ -200,7 +229,8 @@ absl::Status LqOpenLoopSolver::Solve(const LqGame& g, const Eigen::VectorXd& x0,
     }
     Eigen::PartialPivLU<Eigen::MatrixXd>& lu = lu_[k];
     lu.compute(Lambda_);
-    if (const double rcond = ReciprocalCondition(Lambda_, lu, identity_, &inverse_); !(rcond > kMinReciprocalCondition)) {
+    if (const double rcond = ReciprocalCondition(Lambda_, lu, identity_, &inverse_);
+        !(rcond > kMinReciprocalCondition)) {
       return absl::InternalError(absl::StrCat("open-loop LQ game: Λ singular at stage ", k, " (rcond ", rcond, ")"));
     }
     LinvA_[k].noalias() = lu.solve(A);
@@ -250,7 +280,8 @@ absl::Status LqOpenLoopSolver::AffinePass(const LqGame& g, LqStrategy* s, Eigen:
       s->alpha[k].segment(o, mi).noalias() = Rinv_[i][k] * r[i][k].segment(o, mi);
       s->alpha[k].segment(o, mi).noalias() += RinvBt_[i][k] * tmp_n_;
     }
-    if (!s->alpha[k].allFinite()) return absl::InternalError(absl::StrCat("open-loop LQ game: non-finite control at stage ", k));
+    if (!s->alpha[k].allFinite())
+      return absl::InternalError(absl::StrCat("open-loop LQ game: non-finite control at stage ", k));
     x_ = xn_;
     if (states) states->col(k + 1) = x_;
   }

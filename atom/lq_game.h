@@ -35,11 +35,11 @@
 namespace atom {
 
 struct LqGame {
-  int n = 0;                  // state dimension
-  std::vector<int> m;         // control dimension per player
-  std::vector<int> offset;    // control offset per player in the stacked control
-  int M = 0;                  // Σ m
-  int T = 0;                  // stages
+  int n = 0;                                    // state dimension
+  std::vector<int> m;                           // control dimension per player
+  std::vector<int> offset;                      // control offset per player in the stacked control
+  int M = 0;                                    // Σ m
+  int T = 0;                                    // stages
   std::vector<Eigen::MatrixXd> A;               // [k] n×n
   std::vector<Eigen::MatrixXd> B;               // [k] n×M
   std::vector<std::vector<Eigen::MatrixXd>> Q;  // [i][k] n×n, on x_{k+1}
@@ -100,11 +100,11 @@ class LqOpenLoopSolver {
   std::vector<int> m_, offset_;
   std::vector<std::vector<Eigen::MatrixXd>> Mx_;  // [i][k] costate matrices, k = 0..T
   std::vector<std::vector<Eigen::VectorXd>> mx_;
-  std::vector<Eigen::MatrixXd> LinvA_;   // [k] Λ_k⁻¹ A_k
-  std::vector<Eigen::VectorXd> Linvc_;   // [k] Λ_k⁻¹ c_k
-  std::vector<std::vector<Eigen::MatrixXd>> Rinv_;    // [i][k] R_ii⁻¹ (m_i×m_i)
-  std::vector<std::vector<Eigen::MatrixXd>> RinvBt_;  // [i][k] R_ii⁻¹ B_iᵀ (m_i×n)
-  std::vector<Eigen::PartialPivLU<Eigen::MatrixXd>> lu_;  // [k] Λ_k
+  std::vector<Eigen::MatrixXd> LinvA_;                             // [k] Λ_k⁻¹ A_k
+  std::vector<Eigen::VectorXd> Linvc_;                             // [k] Λ_k⁻¹ c_k
+  std::vector<std::vector<Eigen::MatrixXd>> Rinv_;                 // [i][k] R_ii⁻¹ (m_i×m_i)
+  std::vector<std::vector<Eigen::MatrixXd>> RinvBt_;               // [i][k] R_ii⁻¹ B_iᵀ (m_i×n)
+  std::vector<Eigen::PartialPivLU<Eigen::MatrixXd>> lu_;           // [k] Λ_k
   Eigen::MatrixXd Lambda_, identity_, inverse_, tmp_nn_, tmp_mn_;  // identity_, inverse_: the condition check's
   Eigen::VectorXd c_, x0_, x_, xn_, tmp_n_, tmp_m_;
   Eigen::LLT<Eigen::MatrixXd> llt_;

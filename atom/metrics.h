@@ -82,8 +82,8 @@ struct MetricsParams {
 
 // Everything recorded in one round.
 struct RoundRecord {
-  std::vector<AgentKind> kinds;     // per agent; exactly one robot
-  std::vector<Path2> positions;     // positions[i][k], k = 0..K, the same length for all agents
+  std::vector<AgentKind> kinds;  // per agent; exactly one robot
+  std::vector<Path2> positions;  // positions[i][k], k = 0..K, the same length for all agents
   Vec2 robot_goal = Vec2::Zero();
   std::vector<Prediction> predictions;  // optional, one per knot it was made at
 };

@@ -29,10 +29,10 @@ class ShortestPathField {
   ShortestPathField(const ObstacleMap& obstacles, const Vec2& goal, double clearance);
 
   struct Query {
-    double distance = 0.0;       // D(p)
+    double distance = 0.0;         // D(p)
     Vec2 gradient = Vec2::Zero();  // ∇D(p), unit length (zero at the goal)
-    double leg = 0.0;            // ‖p − w‖: distance to the first waypoint
-    bool direct = true;          // the first waypoint is the goal (D = leg)
+    double leg = 0.0;              // ‖p − w‖: distance to the first waypoint
+    bool direct = true;            // the first waypoint is the goal (D = leg)
   };
   Query At(const Vec2& p) const;
 

@@ -281,7 +281,8 @@ absl::Status SamplingMpcPlanner::PlanStepInto(const PlanningProblem& problem, Pl
   if (params_.route_around_obstacles && !problem.obstacles.empty()) {
     if (!route_ || route_goal_ != problem.goal || route_clearance_ != problem.robot_radius ||
         !SameObstacles(route_obstacles_, problem.obstacles)) {
-      route_ = std::make_unique<ShortestPathField>(problem.obstacles, problem.goal, problem.robot_radius + params_.wall_margin);
+      route_ = std::make_unique<ShortestPathField>(problem.obstacles, problem.goal,
+                                                   problem.robot_radius + params_.wall_margin);
       route_goal_ = problem.goal;
       route_obstacles_ = problem.obstacles;
       route_clearance_ = problem.robot_radius;

@@ -9,8 +9,8 @@
 //
 // Candidates (SamplingMpcPlanner). Index c = 0 is "stop"; c = 1 + s·H + h is heading h of
 // speed s, with H = num_headings; with turn_after = J > 0, c = 1 + S·H + s·H + h is the same
-// heading and speed for J knots and then straight at the goal (S = number of speeds), v_s = speed_fractions[s]·v_max (v_max = the problem's speed
-// cap) and heading angle ψ_h = ψ_0 + 2π·h/H; ψ_0 = the direction to the goal (HeadingFrame
+// heading and speed for J knots and then straight at the goal (S = number of speeds), v_s = speed_fractions[s]·v_max
+// (v_max = the problem's speed cap) and heading angle ψ_h = ψ_0 + 2π·h/H; ψ_0 = the direction to the goal (HeadingFrame
 // kGoal, so h = 0 is "straight at the goal") or 0 = world +x (kWorld, the authors' set).
 // Rollout, straight and at constant velocity, stopping once it has covered the distance to
 // the goal D_0 = ‖g − r_0‖ (so a rollout never plans to overshoot the goal):
@@ -186,9 +186,9 @@ struct SamplingMpcParams {
   double sigma_static = 1.0;   // m, isotropic, for a human slower than static_speed
   double static_speed = 0.01;  // m/s
 
-  bool route_around_obstacles = true;   // goal progress measured along the shortest path around walls
-  double wall_margin = 0.3;              // m of clearance (beyond the robot radius) where the wall cost starts
-  double wall_hard_margin = 0.0;         // m added to the robot radius in the hard wall check
+  bool route_around_obstacles = true;  // goal progress measured along the shortest path around walls
+  double wall_margin = 0.3;            // m of clearance (beyond the robot radius) where the wall cost starts
+  double wall_hard_margin = 0.0;       // m added to the robot radius in the hard wall check
   // m, centre distance kept from a predicted human: the collision distance of docs/design.md (0.5)
   // plus a 0.1 m buffer for prediction error (at 0.5 exactly, a prediction 2 mm off already
   // counted as a collision in `corridor`).
@@ -269,8 +269,8 @@ class SamplingMpcPlanner final : public Planner {
   std::vector<CandidateResult> candidates_;
 
   // Per-step state (workspaces, sized on demand and then reused).
-  double goal_distance_ = 0.0;       // ‖g − r_0‖ (where rollouts stop)
-  double route_distance_ = 0.0;      // D_0 = D(r_0)
+  double goal_distance_ = 0.0;   // ‖g − r_0‖ (where rollouts stop)
+  double route_distance_ = 0.0;  // D_0 = D(r_0)
   // The route field of the last (goal, obstacles, radius); rebuilt when they change.
   std::unique_ptr<ShortestPathField> route_;
   Vec2 route_goal_ = Vec2::Zero();

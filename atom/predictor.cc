@@ -10,9 +10,7 @@ namespace {
 
 bool Finite(const Vec2& v) { return std::isfinite(v.x()) && std::isfinite(v.y()); }
 
-bool Bounded(const Vec2& v, double limit) {
-  return Finite(v) && std::abs(v.x()) <= limit && std::abs(v.y()) <= limit;
-}
+bool Bounded(const Vec2& v, double limit) { return Finite(v) && std::abs(v.x()) <= limit && std::abs(v.y()) <= limit; }
 
 // Why v fails Bounded(v, limit), naming `field` (built only on the error path: validation runs
 // on every Observe, which must not allocate).
@@ -33,8 +31,8 @@ absl::Status ValidateScene(const SceneSpec& scene) {
     return absl::InvalidArgumentError(absl::StrCat("scene.agents: ", n, " agents, need 1..", kMaxAgents));
   }
   if (static_cast<int>(scene.goals.size()) != n || static_cast<int>(scene.radii.size()) != n) {
-    return absl::InvalidArgumentError(absl::StrCat("scene: ", n, " agent kinds but ", scene.goals.size(),
-                                                   " goals and ", scene.radii.size(), " radii"));
+    return absl::InvalidArgumentError(absl::StrCat("scene: ", n, " agent kinds but ", scene.goals.size(), " goals and ",
+                                                   scene.radii.size(), " radii"));
   }
   bool any_human = false;
   for (int i = 0; i < n; ++i) {
@@ -43,7 +41,8 @@ absl::Status ValidateScene(const SceneSpec& scene) {
       return OutOfBounds(scene.goals[i], kMaxCoordinate, absl::StrCat("scene.goals[", i, "]"), "m");
     }
     if (!(scene.radii[i] >= 0.0 && scene.radii[i] <= kMaxRadius)) {
-      return absl::InvalidArgumentError(absl::StrCat("scene.radii[", i, "] = ", scene.radii[i], ": need 0..", kMaxRadius, " m"));
+      return absl::InvalidArgumentError(
+          absl::StrCat("scene.radii[", i, "] = ", scene.radii[i], ": need 0..", kMaxRadius, " m"));
     }
   }
   if (!any_human) return absl::InvalidArgumentError("scene.agents: no human to predict");

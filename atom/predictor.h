@@ -42,7 +42,8 @@ struct JointObservation {
 
 // Summary of the game solve behind a prediction (empty for predictors without one).
 struct SolverSummary {
-  std::string status;  // "converged", "max_iterations", "max_time" (a time budget or the deadline), "numerical_failure"; "" if none
+  std::string status;  // "converged", "max_iterations", "max_time" (a time budget or the deadline),
+                       // "numerical_failure"; "" if none
   int iterations = 0;
   double residual = 0.0;             // first-order (Nash stationarity) residual at the returned solution
   double step_norm = 0.0;            // the last LQ step's largest state change: the distance to the fixed point
@@ -88,7 +89,7 @@ class Predictor {
 // (a velocity of 1e308 m/s) is refused here instead of failing inside a game solve.
 inline constexpr int kMaxAgents = 16;
 inline constexpr int kMaxHorizon = 200;
-inline constexpr double kMaxCoordinate = 1e6;    // m: |x|, |y| of positions, goals, obstacles
+inline constexpr double kMaxCoordinate = 1e6;     // m: |x|, |y| of positions, goals, obstacles
 inline constexpr double kMaxObservedSpeed = 1e2;  // m/s: |vx|, |vy| of an observation
 inline constexpr double kMaxRadius = 1e2;         // m
 absl::Status ValidateScene(const SceneSpec& scene);

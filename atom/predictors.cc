@@ -48,11 +48,11 @@ std::vector<PredictorEntry> MakeRegistry() {
       .adapts_theta = true,
       .robot_is_belief = true,
       .goal_driven = true,
-      .make = [](const SceneSpec& s, const PredictorConfig& c) { return Upcast(AtomPredictor::Create(s, GameParams(c, true))); },
+      .make = [](const SceneSpec& s,
+                 const PredictorConfig& c) { return Upcast(AtomPredictor::Create(s, GameParams(c, true))); },
       .session_bytes = [](const SceneSpec& s, const PredictorConfig& c) { return GameSessionBytes(s, c, true); },
-      .observe_cost = [](const SceneSpec& s, const PredictorConfig& c) {
-        return EstimateAtomObserveCost(s, GameParams(c, true));
-      },
+      .observe_cost = [](const SceneSpec& s,
+                         const PredictorConfig& c) { return EstimateAtomObserveCost(s, GameParams(c, true)); },
   });
   r.push_back({
       .kind = "game_static",
@@ -60,11 +60,11 @@ std::vector<PredictorEntry> MakeRegistry() {
       .has_theta = true,
       .robot_is_belief = true,
       .goal_driven = true,
-      .make = [](const SceneSpec& s, const PredictorConfig& c) { return Upcast(AtomPredictor::Create(s, GameParams(c, false))); },
+      .make = [](const SceneSpec& s,
+                 const PredictorConfig& c) { return Upcast(AtomPredictor::Create(s, GameParams(c, false))); },
       .session_bytes = [](const SceneSpec& s, const PredictorConfig& c) { return GameSessionBytes(s, c, false); },
-      .observe_cost = [](const SceneSpec& s, const PredictorConfig& c) {
-        return EstimateAtomObserveCost(s, GameParams(c, false));
-      },
+      .observe_cost = [](const SceneSpec& s,
+                         const PredictorConfig& c) { return EstimateAtomObserveCost(s, GameParams(c, false)); },
   });
   r.push_back({
       .kind = "cv",

@@ -29,7 +29,7 @@ struct PredictorConfig {
 
 struct PredictorEntry {
   std::string kind;
-  std::string summary;  // one line, for help texts
+  std::string summary;           // one line, for help texts
   bool has_theta = false;        // reports θ and its covariance (Prediction::theta_mean, theta_cov)
   bool adapts_theta = false;     // filters θ online from the observations
   bool robot_is_belief = false;  // the robot's predicted path is the humans' belief of it (belief ADE)

@@ -69,8 +69,12 @@ void BM_GameSolveScenario(benchmark::State& state, const char* name) {
   }
   RunWarmSolve(state, SceneGame(scene), agents, theta);
 }
-BENCHMARK_CAPTURE(BM_GameSolveScenario, exchange, "exchange")->Name("BM_GameSolve/exchange")->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_GameSolveScenario, corridor, "corridor")->Name("BM_GameSolve/corridor")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_GameSolveScenario, exchange, "exchange")
+    ->Name("BM_GameSolve/exchange")
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_GameSolveScenario, corridor, "corridor")
+    ->Name("BM_GameSolve/corridor")
+    ->Unit(benchmark::kMicrosecond);
 
 // A cold solve on the authors' model (AuthorsGameCostParams, double integrator, feedback Nash,
 // exact Hessians) from zero controls, as ilqgames is run: the time to converge and per iteration.
@@ -107,8 +111,12 @@ void BM_GameSolveCold(benchmark::State& state, const char* name) {
   state.counters["s_per_iteration"] =
       benchmark::Counter(iterations, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
-BENCHMARK_CAPTURE(BM_GameSolveCold, exchange, "exchange")->Name("BM_GameSolveCold/exchange_authors")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_GameSolveCold, corridor, "corridor")->Name("BM_GameSolveCold/corridor_authors")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_GameSolveCold, exchange, "exchange")
+    ->Name("BM_GameSolveCold/exchange_authors")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_GameSolveCold, corridor, "corridor")
+    ->Name("BM_GameSolveCold/corridor_authors")
+    ->Unit(benchmark::kMillisecond);
 
 void BM_GameSolveAgents(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
@@ -126,7 +134,11 @@ void BM_GameSolveAgents(benchmark::State& state) {
   }
   RunWarmSolve(state, SceneGame(scene), agents, theta);
 }
-BENCHMARK(BM_GameSolveAgents)->Name("BM_GameSolve/agents")->ArgName("agents")->DenseRange(2, 8, 2)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_GameSolveAgents)
+    ->Name("BM_GameSolve/agents")
+    ->ArgName("agents")
+    ->DenseRange(2, 8, 2)
+    ->Unit(benchmark::kMicrosecond);
 
 // One recorded round of a scenario (go-to-goal robot): the observations AToM will see.
 std::vector<JointObservation> RecordedRound(const char* name, SceneSpec* scene) {
@@ -159,8 +171,20 @@ void BM_AtomObserve(benchmark::State& state, const char* name) {
     benchmark::DoNotOptimize(predictor->Observe(round[k++]));
   }
 }
-BENCHMARK_CAPTURE(BM_AtomObserve, exchange, "exchange")->Name("BM_AtomObserve/exchange")->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_AtomObserve, corridor, "corridor")->Name("BM_AtomObserve/corridor")->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_AtomObserve, exchange, "exchange")
+    ->Name("BM_AtomObserve/exchange")
+    ->ArgName("threads")
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMicrosecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_AtomObserve, corridor, "corridor")
+    ->Name("BM_AtomObserve/corridor")
+    ->ArgName("threads")
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMicrosecond)
+    ->UseRealTime();
 
 }  // namespace
 }  // namespace atom

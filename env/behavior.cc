@@ -129,7 +129,10 @@ Vec2 DoorwayHuman::PlanStep(const BehaviorContext& ctx) {
 
 SocialForceHuman::SocialForceHuman(const AgentSpec& agent, const SocialForceBehaviorParams& params, double noise_std,
                                    double dt)
-    : params_(params), model_(ToModelParams(params)), initial_velocity_(agent.initial_velocity), noise_std_(noise_std) {}
+    : params_(params),
+      model_(ToModelParams(params)),
+      initial_velocity_(agent.initial_velocity),
+      noise_std_(noise_std) {}
 
 Vec2 SocialForceHuman::PlanStep(const BehaviorContext& ctx) { return ctx.agents[ctx.self].position; }
 

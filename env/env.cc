@@ -106,7 +106,7 @@ struct Env::State {
   bool any_scripted = false;
   bool any_force = false;
 
-  std::vector<std::unique_ptr<HumanModel>> models;  // per agent; null for the robot
+  std::vector<std::unique_ptr<HumanModel>> models;     // per agent; null for the robot
   std::vector<const ForceDrivenMotion*> force_models;  // per agent; null unless force-driven
   std::vector<PhysicsWorld::BodyMode> modes;
   std::vector<AgentState> agents;  // knot k: position, mean velocity of the last step

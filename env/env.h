@@ -96,7 +96,7 @@ struct EnvSpec {
   double collision_distance = 0.5;
   bool collision_terminates = false;  // a robot–human collision terminates the episode
   RewardSpec reward;                  // the reward weights (see "Reward of a step" above)
-  std::vector<int> max_steps;  // per round, 0 = no fixed cap
+  std::vector<int> max_steps;         // per round, 0 = no fixed cap
 };
 
 struct AgentObservation {
@@ -116,17 +116,17 @@ struct Observation {
 };
 
 struct CollisionEvent {
-  int step = 0;       // the control step k+1 during which it began
-  double time = 0.0;  // seconds since the round's start (substep resolution)
-  int a = 0, b = 0;   // agent indices, a < b
+  int step = 0;           // the control step k+1 during which it began
+  double time = 0.0;      // seconds since the round's start (substep resolution)
+  int a = 0, b = 0;       // agent indices, a < b
   double distance = 0.0;  // centre distance when it began
   bool contact = false;   // Box2D reported touching (else: closer than collision_distance)
 };
 
 struct HumanStatus {
   std::string_view model;  // "scripted_path", "doorway", "social_force"; "" for the robot
-  bool waiting = false;     // held position to yield during the step
-  bool finished = true;     // script and waiting steps exhausted (always true: force models)
+  bool waiting = false;    // held position to yield during the step
+  bool finished = true;    // script and waiting steps exhausted (always true: force models)
   int script_index = -1;
 };
 
@@ -145,10 +145,10 @@ struct StepInfo {
   // between them (continuous collision: at the time of impact), and knot k+1 (+inf for the
   // robot). The round's minimum is the smallest of these and the distance at knot 0.
   std::vector<double> min_robot_distance;
-  double goal_distance = 0.0;              // robot to its goal at k+1
+  double goal_distance = 0.0;  // robot to its goal at k+1
   bool reached_goal = false;
-  bool step_limit = false;    // max_steps reached
-  bool scripts_done = false;  // every scripted human finished
+  bool step_limit = false;          // max_steps reached
+  bool scripts_done = false;        // every scripted human finished
   std::vector<HumanStatus> humans;  // per agent (robot entry unused)
 };
 
@@ -157,7 +157,7 @@ struct ResetInfo {
   int num_rounds = 0;
   bool wrapped = false;  // Reset() without a round went past the last round back to 0
   std::uint64_t seed = 0;
-  int max_steps = 0;     // this round's fixed cap (0: none)
+  int max_steps = 0;  // this round's fixed cap (0: none)
   std::string label;
   std::vector<std::string> behaviors;  // per agent: model name ("" for the robot)
 };
@@ -213,7 +213,7 @@ class Env final : public EnvInterface {
   absl::StatusOr<StepResult> Step(const Vec2& velocity) override;
 
   const Observation& observation() const;
-  int round() const;   // the current (last reset) round, 0-based; -1 before the first Reset
+  int round() const;  // the current (last reset) round, 0-based; -1 before the first Reset
   int step() const;
   bool episode_over() const;
   // The current round's scripted points of agent i (empty for the robot and force models).

@@ -31,7 +31,8 @@ class PhysicsWorld::Listener : public b2ContactListener {
     const int a = AgentOf(contact->GetFixtureA());
     const int b = AgentOf(contact->GetFixtureB());
     if (a < 0 || b < 0) return;
-    const b2Vec2 d = contact->GetFixtureA()->GetBody()->GetPosition() - contact->GetFixtureB()->GetBody()->GetPosition();
+    const b2Vec2 d =
+        contact->GetFixtureA()->GetBody()->GetPosition() - contact->GetFixtureB()->GetBody()->GetPosition();
     const double distance = std::hypot(static_cast<double>(d.x), static_cast<double>(d.y));
     const int n = world_->num_agents_;
     double& closest = world_->contact_distances_[std::min(a, b) * n + std::max(a, b)];

@@ -76,8 +76,8 @@ class PhysicsWorld {
   // allocating it per reset made the C library return and re-fault that memory each time.
   std::optional<b2World> world_;
   std::vector<b2Body*> bodies_;
-  std::vector<int> pair_contacts_;  // N×N, symmetric
-  std::vector<int> wall_contacts_;  // N
+  std::vector<int> pair_contacts_;         // N×N, symmetric
+  std::vector<int> wall_contacts_;         // N
   std::vector<double> contact_distances_;  // N×N, entry [min(a,b)·N + max(a,b)]
 };
 

@@ -156,11 +156,11 @@ absl::Status CheckScene(const RenderScene& scene) {
   return absl::OkStatus();
 }
 
-absl::Status CheckPaths(const std::string& field, const std::vector<Path2>& paths, size_t num_agents,
-                        size_t* points) {
+absl::Status CheckPaths(const std::string& field, const std::vector<Path2>& paths, size_t num_agents, size_t* points) {
   if (paths.empty()) return absl::OkStatus();
   if (paths.size() != num_agents) {
-    return Invalid(field, absl::StrCat(paths.size(), " entries for ", num_agents, " agents (must be empty or one per agent)"));
+    return Invalid(field,
+                   absl::StrCat(paths.size(), " entries for ", num_agents, " agents (must be empty or one per agent)"));
   }
   for (size_t i = 0; i < paths.size(); ++i) {
     *points += paths[i].size();
@@ -267,10 +267,12 @@ std::vector<Vec2> ClipPolygon(const Rect& r, std::vector<Vec2> poly) {
     poly = std::move(out);
   };
   auto at_x = [](double x) {
-    return [x](const Vec2& p, const Vec2& q) { return Vec2(x, p.y() + (q.y() - p.y()) * (x - p.x()) / (q.x() - p.x())); };
+    return
+        [x](const Vec2& p, const Vec2& q) { return Vec2(x, p.y() + (q.y() - p.y()) * (x - p.x()) / (q.x() - p.x())); };
   };
   auto at_y = [](double y) {
-    return [y](const Vec2& p, const Vec2& q) { return Vec2(p.x() + (q.x() - p.x()) * (y - p.y()) / (q.y() - p.y()), y); };
+    return
+        [y](const Vec2& p, const Vec2& q) { return Vec2(p.x() + (q.x() - p.x()) * (y - p.y()) / (q.y() - p.y()), y); };
   };
   clip([&](const Vec2& p) { return p.x() >= r.x0; }, at_x(r.x0));
   if (!poly.empty()) clip([&](const Vec2& p) { return p.x() <= r.x1; }, at_x(r.x1));
@@ -355,8 +357,8 @@ class Painter {
 
   bool Visible(const Vec2& c, double r) const { return clip_.Distance(c) <= r; }
 
-  void Text(const std::string& text, const Vec2& anchor, double size, bool centered, const Rgb& color,
-            bool backdrop, const Rgb& backdrop_color) {
+  void Text(const std::string& text, const Vec2& anchor, double size, bool centered, const Rgb& color, bool backdrop,
+            const Rgb& backdrop_color) {
     if (text.empty()) return;
     cairo_set_font_size(cr_, size);
     cairo_text_extents_t ext;
@@ -367,8 +369,7 @@ class Painter {
       const double pad = 3.0 * unit_;
       SetColor(backdrop_color, 0.8);
       cairo_new_path(cr_);
-      cairo_rectangle(cr_, x + ext.x_bearing - pad, y + ext.y_bearing - pad, ext.width + 2 * pad,
-                      ext.height + 2 * pad);
+      cairo_rectangle(cr_, x + ext.x_bearing - pad, y + ext.y_bearing - pad, ext.width + 2 * pad, ext.height + 2 * pad);
       cairo_fill(cr_);
     }
     SetColor(color);
@@ -440,7 +441,8 @@ void Draw(const RenderScene& scene, const RenderFrame& frame, const RenderOption
 
   // Grid: 1 m, coarsened ×10 until the lines are ≥ 8 px apart; crisp 1-px lines.
   const Box& b = scene.bounds;
-  const Vec2 bmin = p.Px(Vec2(b.min.x(), b.max.y())), bmax = p.Px(Vec2(b.max.x(), b.min.y()));  // top-left, bottom-right
+  const Vec2 bmin = p.Px(Vec2(b.min.x(), b.max.y())),
+             bmax = p.Px(Vec2(b.max.x(), b.min.y()));  // top-left, bottom-right
   if (o.draw_grid) {
     double spacing = 1.0;
     while (spacing * t.scale < 8.0) spacing *= 10.0;
@@ -505,7 +507,8 @@ void Draw(const RenderScene& scene, const RenderFrame& frame, const RenderOption
       const Path2& trail = frame.trails[i];
       if (trail.empty()) continue;
       size_t first = 0;
-      if (o.trail_length > 0 && trail.size() > static_cast<size_t>(o.trail_length)) first = trail.size() - o.trail_length;
+      if (o.trail_length > 0 && trail.size() > static_cast<size_t>(o.trail_length))
+        first = trail.size() - o.trail_length;
       std::vector<Vec2> px;
       px.reserve(trail.size() - first + 1);
       for (size_t k = first; k < trail.size(); ++k) px.push_back(p.Px(trail[k]));

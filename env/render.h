@@ -56,12 +56,12 @@
 
 namespace atom::env {
 
-inline constexpr int kMaxRenderSide = 4096;           // pixels, width and height
-inline constexpr double kMaxRenderCoordinate = 1e9;   // metres, |x| and |y| of any input
-inline constexpr double kMinRenderExtent = 1e-3;      // metres, bounds width and height
+inline constexpr int kMaxRenderSide = 4096;          // pixels, width and height
+inline constexpr double kMaxRenderCoordinate = 1e9;  // metres, |x| and |y| of any input
+inline constexpr double kMinRenderExtent = 1e-3;     // metres, bounds width and height
 inline constexpr int kMaxRenderAgents = 1024;
-inline constexpr int kMaxRenderPoints = 1 << 20;      // trails + predictions + wall vertices
-inline constexpr int kMaxRenderText = 256;            // bytes per name / label string
+inline constexpr int kMaxRenderPoints = 1 << 20;  // trails + predictions + wall vertices
+inline constexpr int kMaxRenderText = 256;        // bytes per name / label string
 
 struct Rgb {
   std::uint8_t r = 0, g = 0, b = 0;
@@ -76,21 +76,21 @@ struct RenderPalette {
   Rgb text{20, 20, 20};
   Rgb robot{31, 119, 180};  // blue
   // Human j (the j-th human in agent order) gets humans[j % size]; must not be empty.
-  std::vector<Rgb> humans{{214, 39, 40}, {255, 127, 14}, {44, 160, 44},
-                          {148, 103, 189}, {140, 86, 75}, {227, 119, 194}};
+  std::vector<Rgb> humans{{214, 39, 40},   {255, 127, 14}, {44, 160, 44},
+                          {148, 103, 189}, {140, 86, 75},  {227, 119, 194}};
 };
 
 struct RenderOptions {
-  int width = 800;           // pixels, in [1, kMaxRenderSide]
-  int height = 0;            // pixels; 0: keep the map's aspect (see the banner)
-  double margin_m = 0.5;     // metres around the bounds, finite, ≥ 0
-  bool draw_grid = true;     // 1 m grid lines inside the bounds
+  int width = 800;        // pixels, in [1, kMaxRenderSide]
+  int height = 0;         // pixels; 0: keep the map's aspect (see the banner)
+  double margin_m = 0.5;  // metres around the bounds, finite, ≥ 0
+  bool draw_grid = true;  // 1 m grid lines inside the bounds
   bool draw_goals = true;
   bool draw_trails = true;
   bool draw_predictions = true;
-  bool draw_names = true;    // agent names above the circles
-  bool draw_label = true;    // the round/step/time line
-  int trail_length = 0;      // most recent trail points drawn; 0 = all
+  bool draw_names = true;  // agent names above the circles
+  bool draw_label = true;  // the round/step/time line
+  int trail_length = 0;    // most recent trail points drawn; 0 = all
   RenderPalette palette;
 };
 
@@ -103,8 +103,8 @@ struct RenderAgent {
 
 // The static part of a picture: what does not change between frames of a round.
 struct RenderScene {
-  Box bounds;          // the map's rectangle; the view is fitted to it plus the margin
-  ObstacleMap walls;   // polygons (≥ 3 vertices) and segments
+  Box bounds;         // the map's rectangle; the view is fitted to it plus the margin
+  ObstacleMap walls;  // polygons (≥ 3 vertices) and segments
   std::vector<RenderAgent> agents;
 };
 
@@ -112,8 +112,8 @@ struct RenderScene {
 // (trails, predictions) are either empty or of that size, with empty entries for agents that
 // have nothing to draw.
 struct RenderFrame {
-  std::vector<Vec2> positions;      // required: one per agent
-  std::vector<Path2> trails;        // past positions, oldest first (the current one optional)
+  std::vector<Vec2> positions;  // required: one per agent
+  std::vector<Path2> trails;    // past positions, oldest first (the current one optional)
   // predictions[i][k]: agent i at t + k·dt, knot 0 = now (atom::Prediction::trajectories).
   // The robot's entry is drawn as the human-predicted robot trajectory (dashed).
   std::vector<Path2> predictions;
@@ -128,7 +128,7 @@ struct RenderFrame {
 // The world → image map of the banner, for a validated scene and options.
 struct RenderTransform {
   int width = 0, height = 0;
-  double scale = 1.0;  // pixels per metre
+  double scale = 1.0;          // pixels per metre
   Vec2 center = Vec2::Zero();  // world point at the image centre
 
   Vec2 ToPixel(const Vec2& world) const {

@@ -55,14 +55,14 @@ double WallClearance(const WallSpec& wall, const Vec2& p) {
   return DistanceToSegment(std::get<Segment>(wall.shape), p).distance;
 }
 
-std::optional<FieldError> CheckPointAgainstWalls(const ScenarioSpec& spec, const std::string& field,
-                                                 const Vec2& p, double radius) {
+std::optional<FieldError> CheckPointAgainstWalls(const ScenarioSpec& spec, const std::string& field, const Vec2& p,
+                                                 double radius) {
   for (int w = 0; w < static_cast<int>(spec.walls.size()); ++w) {
     const double d = WallClearance(spec.walls[w], p);
     if (d < 0.0) return Err(field, absl::StrCat(Fmt(p), " is inside ", WallLabel(spec, w)));
     if (d < radius) {
-      return Err(field, absl::StrFormat("%s: the agent's circle (radius %g m) overlaps %s (clearance %.3g m)",
-                                        Fmt(p), radius, WallLabel(spec, w), d));
+      return Err(field, absl::StrFormat("%s: the agent's circle (radius %g m) overlaps %s (clearance %.3g m)", Fmt(p),
+                                        radius, WallLabel(spec, w), d));
     }
   }
   const BoundsSpec& b = spec.bounds;
@@ -72,8 +72,8 @@ std::optional<FieldError> CheckPointAgainstWalls(const ScenarioSpec& spec, const
   }
   if (b.solid && (p.x() - radius < b.min.x() || p.x() + radius > b.max.x() || p.y() - radius < b.min.y() ||
                   p.y() + radius > b.max.y())) {
-    return Err(field, absl::StrFormat("%s: the agent's circle (radius %g m) crosses the solid map boundary", Fmt(p),
-                                      radius));
+    return Err(field,
+               absl::StrFormat("%s: the agent's circle (radius %g m) crosses the solid map boundary", Fmt(p), radius));
   }
   return std::nullopt;
 }
@@ -102,9 +102,9 @@ std::optional<FieldError> CheckScriptedPath(const ScenarioSpec& spec, const std:
   if (Finite(agent.start) && Finite(agent.goal)) {
     const double steps = ScriptedPathLength(agent.start, agent.goal, p) / p.v;
     if (!(steps <= kMaxScriptedPathSteps)) {
-      return Err(field + ".v", absl::StrCat("the path is ", ScriptedPathLength(agent.start, agent.goal, p),
-                                            " m long: steps of ", p.v, " m make more than ", kMaxScriptedPathSteps,
-                                            " steps (a larger v or a smaller detour)"));
+      return Err(field + ".v",
+                 absl::StrCat("the path is ", ScriptedPathLength(agent.start, agent.goal, p), " m long: steps of ", p.v,
+                              " m make more than ", kMaxScriptedPathSteps, " steps (a larger v or a smaller detour)"));
     }
   }
   if (p.wait_steps < 0 || p.wait_steps > kMaxWaitSteps) {
@@ -113,8 +113,7 @@ std::optional<FieldError> CheckScriptedPath(const ScenarioSpec& spec, const std:
   return CheckSubstepSpeed(spec, field + ".v", p.v / spec.dt, who);
 }
 
-std::optional<FieldError> CheckBehavior(const ScenarioSpec& spec, const std::string& base,
-                                        const HumanBehaviorSpec& h) {
+std::optional<FieldError> CheckBehavior(const ScenarioSpec& spec, const std::string& base, const HumanBehaviorSpec& h) {
   const std::string who = absl::StrCat("human '", spec.agents[h.agent].name, "'");
   if (auto e = CheckNonNegative(base + ".noise_std", h.noise_std)) return e;
   if (const auto* p = std::get_if<ScriptedPathParams>(&h.model)) {
@@ -281,7 +280,8 @@ std::optional<FieldError> FindScenarioError(const ScenarioSpec& spec) {
     if (a.name.empty()) return Err(f + ".name", "must not be empty");
     if (!names.insert(a.name).second) return Err(f + ".name", absl::StrCat("duplicate agent name '", a.name, "'"));
     if (a.kind == AgentKind::kRobot) {
-      if (++robots > 1) return Err(f + ".kind", absl::StrCat("a second robot ('", a.name, "'); exactly one is supported"));
+      if (++robots > 1)
+        return Err(f + ".kind", absl::StrCat("a second robot ('", a.name, "'); exactly one is supported"));
     } else {
       ++humans;
     }
@@ -336,11 +336,11 @@ std::optional<FieldError> FindScenarioError(const ScenarioSpec& spec) {
       if (h.agent < 0 || h.agent >= spec.num_agents() || spec.agents[h.agent].kind != AgentKind::kHuman) {
         return Err(f + ".humans", absl::StrCat("entry for agent index ", h.agent, ", which is not a human"));
       }
-      if (seen[h.agent]) return Err(f + ".humans", absl::StrCat("two behaviours for '", spec.agents[h.agent].name, "'"));
+      if (seen[h.agent])
+        return Err(f + ".humans", absl::StrCat("two behaviours for '", spec.agents[h.agent].name, "'"));
       seen[h.agent] = true;
-      const std::string base = h.source_index >= 0
-                                   ? absl::StrCat(f, ".humans[", h.source_index, "]")
-                                   : absl::StrCat("agents[", h.agent, "].default_behavior");
+      const std::string base = h.source_index >= 0 ? absl::StrCat(f, ".humans[", h.source_index, "]")
+                                                   : absl::StrCat("agents[", h.agent, "].default_behavior");
       if (auto e = CheckBehavior(spec, base, h)) return e;
     }
     for (int i = 0; i < spec.num_agents(); ++i) {
@@ -350,9 +350,10 @@ std::optional<FieldError> FindScenarioError(const ScenarioSpec& spec) {
       }
     }
     if (!RoundIsBounded(spec, round)) {
-      return Err(f, "the round has no step limit: max_steps is 0 and no human's script bounds it (social-force "
-                    "humans, and doorway humans that yield without max_wait_steps, may go on forever); set "
-                    "max_steps");
+      return Err(f,
+                 "the round has no step limit: max_steps is 0 and no human's script bounds it (social-force "
+                 "humans, and doorway humans that yield without max_wait_steps, may go on forever); set "
+                 "max_steps");
     }
   }
 
@@ -364,8 +365,8 @@ std::optional<FieldError> FindScenarioError(const ScenarioSpec& spec) {
   if (!Finite(spec.reward.goal)) return Err("reward.goal", "must be finite");
   if (auto e = CheckNonNegative("robot_safety.human_stop_distance", spec.robot_safety.human_stop_distance)) return e;
   if (spec.robot_safety.keep_out.size() > static_cast<size_t>(kMaxKeepOutBoxes)) {
-    return Err("robot_safety.keep_out", absl::StrCat(spec.robot_safety.keep_out.size(), " boxes; at most ",
-                                                     kMaxKeepOutBoxes, " are supported"));
+    return Err("robot_safety.keep_out",
+               absl::StrCat(spec.robot_safety.keep_out.size(), " boxes; at most ", kMaxKeepOutBoxes, " are supported"));
   }
   for (size_t k = 0; k < spec.robot_safety.keep_out.size(); ++k) {
     if (auto e = CheckBox(absl::StrCat("robot_safety.keep_out[", k, "]"), spec.robot_safety.keep_out[k])) return e;
@@ -377,9 +378,9 @@ absl::Status ValidateScenario(const ScenarioSpec& spec) {
   const std::optional<FieldError> error = FindScenarioError(spec);
   if (!error) return absl::OkStatus();
   const std::string source = spec.source.empty() ? std::string("scenario") : spec.source;
-  return absl::InvalidArgumentError(
-      error->field.empty() ? absl::StrCat(source, ": ", error->reason)
-                           : absl::StrCat(source, ": ", error->field, ": ", error->reason));
+  return absl::InvalidArgumentError(error->field.empty()
+                                        ? absl::StrCat(source, ": ", error->reason)
+                                        : absl::StrCat(source, ": ", error->field, ": ", error->reason));
 }
 
 SceneSpec MakeSceneSpec(const ScenarioSpec& spec, int horizon) {

@@ -156,7 +156,8 @@ class Converter {
         if (!d.has_door()) Fail(field + ".doorway.door", "required (the door opening as a box)");
         out.door = ToBox(d.door());
         if (d.has_wait_distance()) out.wait_distance = d.wait_distance();
-        if (d.has_max_wait_steps()) out.max_wait_steps = static_cast<int>(std::min<uint32_t>(d.max_wait_steps(), 1u << 30));
+        if (d.has_max_wait_steps())
+          out.max_wait_steps = static_cast<int>(std::min<uint32_t>(d.max_wait_steps(), 1u << 30));
         return out;
       }
       case pb::HumanBehavior::kSocialForce: {
@@ -260,7 +261,8 @@ class Converter {
       if (a.has_radius()) out.radius = a.radius();
       out.max_speed = a.max_speed();
       out.initial_velocity = ToVec2(a.initial_velocity());
-      if (a.has_belief_prior()) out.belief_prior = BeliefPrior{a.belief_prior().v_max(), a.belief_prior().preferred_distance()};
+      if (a.has_belief_prior())
+        out.belief_prior = BeliefPrior{a.belief_prior().v_max(), a.belief_prior().preferred_distance()};
       if (error) return s;
       s.agents.push_back(std::move(out));
     }
@@ -269,8 +271,8 @@ class Converter {
       const std::string f = absl::StrCat("rounds[", r, "]");
       RoundSpec out;
       out.label = round.label();
-      out.max_steps = static_cast<int>(std::min<uint32_t>(round.has_max_steps() ? round.max_steps() : p.max_steps(),
-                                                          1u << 30));
+      out.max_steps =
+          static_cast<int>(std::min<uint32_t>(round.has_max_steps() ? round.max_steps() : p.max_steps(), 1u << 30));
       std::vector<int> entry_of(p.agents_size(), -1);
       for (int k = 0; k < round.humans_size(); ++k) {
         const std::string name = round.humans(k).agent();
@@ -296,9 +298,10 @@ class Converter {
         if (p.agents(i).kind() != pb::AGENT_KIND_HUMAN) continue;
         const int k = entry_of[i];
         if (k < 0 && !p.agents(i).has_default_behavior()) continue;  // reported by the validator
-        const pb::HumanBehavior merged = k >= 0 ? Merge(p.agents(i).default_behavior(), round.humans(k))
-                                                : p.agents(i).default_behavior();
-        const std::string hf = k >= 0 ? absl::StrCat(f, ".humans[", k, "]") : absl::StrCat("agents[", i, "].default_behavior");
+        const pb::HumanBehavior merged =
+            k >= 0 ? Merge(p.agents(i).default_behavior(), round.humans(k)) : p.agents(i).default_behavior();
+        const std::string hf =
+            k >= 0 ? absl::StrCat(f, ".humans[", k, "]") : absl::StrCat("agents[", i, "].default_behavior");
         std::optional<BehaviorModel> model = Model(merged, hf);
         if (!model) Fail(hf, "no behaviour model (set scripted_path, doorway or social_force)");
         if (error) return s;
@@ -360,7 +363,8 @@ absl::Status ParseText(const std::string& text, std::string_view source, pb::Sce
 
 std::vector<std::string> BuiltinScenarioNames() {
   std::vector<std::string> names;
-  for (std::size_t i = 0; i < internal::kNumEmbeddedScenarios; ++i) names.emplace_back(internal::kEmbeddedScenarios[i].name);
+  for (std::size_t i = 0; i < internal::kNumEmbeddedScenarios; ++i)
+    names.emplace_back(internal::kEmbeddedScenarios[i].name);
   // Paper order, not alphabetical.
   const std::vector<std::string> order = {"exchange", "corridor", "doorway"};
   std::stable_sort(names.begin(), names.end(), [&](const std::string& a, const std::string& b) {
@@ -375,8 +379,8 @@ absl::StatusOr<std::string_view> BuiltinScenarioText(std::string_view name) {
     const internal::EmbeddedFile& f = internal::kEmbeddedScenarios[i];
     if (name == f.name) return std::string_view(reinterpret_cast<const char*>(f.data), f.size);
   }
-  return absl::NotFoundError(absl::StrCat("no built-in scenario '", Sv(name), "' (built-in: ",
-                                          absl::StrJoin(BuiltinScenarioNames(), ", "), ")"));
+  return absl::NotFoundError(absl::StrCat("no built-in scenario '", Sv(name),
+                                          "' (built-in: ", absl::StrJoin(BuiltinScenarioNames(), ", "), ")"));
 }
 
 absl::StatusOr<ScenarioSpec> ParseScenarioText(std::string_view text_view, std::string_view source) {

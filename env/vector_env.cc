@@ -132,8 +132,7 @@ absl::StatusOr<VectorEnv> VectorEnv::Create(const ScenarioSpec& scenario, const 
   if (options.predictor.empty() && options.prediction_horizon != 0) {
     return absl::InvalidArgumentError("prediction_horizon: set without a predictor");
   }
-  if (!options.predictor.empty() &&
-      (options.prediction_horizon < 1 || options.prediction_horizon > kMaxHorizon)) {
+  if (!options.predictor.empty() && (options.prediction_horizon < 1 || options.prediction_horizon > kMaxHorizon)) {
     return absl::InvalidArgumentError(absl::StrCat("prediction_horizon: ", options.prediction_horizon,
                                                    " is out of range 1..", kMaxHorizon, " (with a predictor)"));
   }

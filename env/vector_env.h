@@ -87,17 +87,17 @@ struct VectorEnvOptions {
 
 struct VectorBatch {
   int num_envs = 0;
-  int observation_size = 0;  // D: the base observation plus the prediction block
+  int observation_size = 0;         // D: the base observation plus the prediction block
   std::vector<float> observations;  // [N, D]
   std::vector<double> rewards;      // [N]
   std::vector<std::uint8_t> terminated, truncated, reached_goal, autoreset;  // [N]
-  std::vector<std::int32_t> round, step, collisions;                        // [N]
+  std::vector<std::int32_t> round, step, collisions;                         // [N]
   // kSameStep only (kept zero otherwise): the ended episodes' last observation and info, valid
   // in the rows where final_valid is 1 (the other rows keep older values).
-  std::vector<std::uint8_t> final_valid, final_reached_goal;        // [N]
-  std::vector<float> final_observations;                            // [N, D]
+  std::vector<std::uint8_t> final_valid, final_reached_goal;            // [N]
+  std::vector<float> final_observations;                                // [N, D]
   std::vector<std::int32_t> final_round, final_step, final_collisions;  // [N]
-  std::int64_t prediction_failures = 0;  // since creation, over every env
+  std::int64_t prediction_failures = 0;                                 // since creation, over every env
 };
 
 class VectorEnv {

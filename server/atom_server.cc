@@ -83,8 +83,7 @@ std::string DialHost(const std::string& listen) {
 std::mutex protobuf_log_mutex;
 Logger* protobuf_log_target = nullptr;
 
-void ProtobufLogHandler(google::protobuf::LogLevel level, const char* filename, int line,
-                        const std::string& message) {
+void ProtobufLogHandler(google::protobuf::LogLevel level, const char* filename, int line, const std::string& message) {
   std::lock_guard<std::mutex> lock(protobuf_log_mutex);
   const std::string where = absl::StrCat(filename == nullptr ? "?" : filename, ":", line);
   if (protobuf_log_target == nullptr) {
@@ -141,9 +140,9 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
     server->server_.reset();
     server->core_->pool.Stop();
     server->core_->light_pool.Stop();
-    return absl::UnavailableError(absl::StrCat(
-        "cannot listen on '", options.listen,
-        "' (address in use, not a local address, or unreadable TLS key/certificate)"));
+    return absl::UnavailableError(
+        absl::StrCat("cannot listen on '", options.listen,
+                     "' (address in use, not a local address, or unreadable TLS key/certificate)"));
   }
   server->address_ = absl::StrCat(DialHost(options.listen), ":", server->port_);
   {
@@ -159,23 +158,22 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   if (options.idle_timeout > absl::ZeroDuration()) {
     server->reaper_ = std::thread([s = server.get()] { s->ReaperLoop(); });
   }
-  core.log.Info("server_started",
-                {{"listen", options.listen},
-                 {"port", static_cast<std::int64_t>(server->port_)},
-                 {"tls", tls},
-                 {"mutual_tls", !options.tls_client_ca_pem.empty()},
-                 {"auth", !options.auth_token.empty()},
-                 {"workers", static_cast<std::int64_t>(core.pool.threads())},
-                 {"light_workers", static_cast<std::int64_t>(core.light_pool.threads())},
-                 {"max_envs", static_cast<std::int64_t>(options.max_envs)},
-                 {"max_sessions", static_cast<std::int64_t>(options.max_sessions)},
-                 {"idle_timeout_s", absl::ToDoubleSeconds(options.idle_timeout)}});
+  core.log.Info("server_started", {{"listen", options.listen},
+                                   {"port", static_cast<std::int64_t>(server->port_)},
+                                   {"tls", tls},
+                                   {"mutual_tls", !options.tls_client_ca_pem.empty()},
+                                   {"auth", !options.auth_token.empty()},
+                                   {"workers", static_cast<std::int64_t>(core.pool.threads())},
+                                   {"light_workers", static_cast<std::int64_t>(core.light_pool.threads())},
+                                   {"max_envs", static_cast<std::int64_t>(options.max_envs)},
+                                   {"max_sessions", static_cast<std::int64_t>(options.max_sessions)},
+                                   {"idle_timeout_s", absl::ToDoubleSeconds(options.idle_timeout)}});
   // Reachable from other hosts, and either plaintext or open to any client: say so loudly.
   const bool client_authenticated = !options.auth_token.empty() || !options.tls_client_ca_pem.empty();
   if (IsWildcardHost(options.listen) && (!tls || !client_authenticated)) {
     const std::string missing = !tls && !client_authenticated ? "TLS and client authentication"
-                                : !tls                         ? "TLS (the bearer token crosses the network in clear)"
-                                                               : "client authentication";
+                                : !tls                        ? "TLS (the bearer token crosses the network in clear)"
+                                                              : "client authentication";
     core.log.Warn("insecure_listen",
                   {{"listen", options.listen},
                    {"message", absl::StrCat("listening on every interface without ", missing,
@@ -224,7 +222,8 @@ void Server::Shutdown(absl::Duration grace) {
   });
   // Stops accepting, lets in-flight calls finish until the deadline, then cancels the rest;
   // returns once every reactor is done (their work runs on the still-running pool).
-  server_->Shutdown(std::chrono::system_clock::now() + absl::ToChronoNanoseconds(std::max(grace, absl::ZeroDuration())));
+  server_->Shutdown(std::chrono::system_clock::now() +
+                    absl::ToChronoNanoseconds(std::max(grace, absl::ZeroDuration())));
   server_->Wait();
   drained.store(true);
   sweeper.join();

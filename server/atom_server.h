@@ -88,8 +88,8 @@ class Server {
 
   std::mutex mutex_;
   std::condition_variable changed_;
-  bool stopping_ = false;  // guarded by mutex_
-  bool stopped_ = false;   // guarded by mutex_
+  bool stopping_ = false;      // guarded by mutex_
+  bool stopped_ = false;       // guarded by mutex_
   std::mutex shutdown_mutex_;  // one Shutdown at a time
   std::thread reaper_;
 };

@@ -30,8 +30,8 @@ struct ConvertLimits {
   std::int64_t max_scenario_bytes = 256 << 10;
   int max_predictor_threads = 4;
   int max_label_bytes = 128;
-  int max_vector_envs = 256;    // largest num_envs of a vector env
-  int max_vector_threads = 2;   // largest CreateVectorEnvRequest.threads
+  int max_vector_envs = 256;   // largest num_envs of a vector env
+  int max_vector_threads = 2;  // largest CreateVectorEnvRequest.threads
 };
 
 // Obstacles of a scene or plan: at most this many corners in total (polygon vertices + 4 per

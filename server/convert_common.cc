@@ -110,9 +110,8 @@ absl::StatusOr<ObstacleMap> ObstaclesFromProto(const v1::Obstacles& proto, std::
   std::int64_t corners = 4 * static_cast<std::int64_t>(proto.segments_size());
   for (const v1::Polygon& p : proto.polygons()) corners += p.vertices_size();
   if (corners > kMaxObstacleCorners) {
-    return absl::InvalidArgumentError(absl::StrCat(field, ": ", corners,
-                                                   " corners (polygon vertices + 4 per segment), at most ",
-                                                   kMaxObstacleCorners));
+    return absl::InvalidArgumentError(absl::StrCat(
+        field, ": ", corners, " corners (polygon vertices + 4 per segment), at most ", kMaxObstacleCorners));
   }
   ObstacleMap map;
   map.polygons.reserve(proto.polygons_size());
@@ -130,8 +129,7 @@ absl::StatusOr<ObstacleMap> ObstaclesFromProto(const v1::Obstacles& proto, std::
       polygon.vertices.push_back(v);
     }
     if (!IsConvexCcw(polygon) || std::abs(TotalTurning(polygon) - 2.0 * M_PI) > 1e-6) {
-      return absl::InvalidArgumentError(
-          absl::StrCat(f, ": not a convex polygon with counter-clockwise vertices"));
+      return absl::InvalidArgumentError(absl::StrCat(f, ": not a convex polygon with counter-clockwise vertices"));
     }
     map.polygons.push_back(std::move(polygon));
   }

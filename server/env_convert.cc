@@ -46,8 +46,8 @@ absl::StatusOr<env::ScenarioSpec> ScenarioFromRequest(const v1::CreateEnvRequest
         for (char& c : shown) {
           if (c < 0x20 || c >= 0x7f) c = '?';
         }
-        return absl::NotFoundError(absl::StrCat("name: no built-in scenario '", shown, "' (available: ",
-                                                absl::StrJoin(names, ", "),
+        return absl::NotFoundError(absl::StrCat("name: no built-in scenario '", shown,
+                                                "' (available: ", absl::StrJoin(names, ", "),
                                                 "; send scenario_text or scenario_message for others)"));
       }
       spec = env::LoadScenario(request.name());
@@ -67,9 +67,8 @@ absl::StatusOr<env::ScenarioSpec> ScenarioFromRequest(const v1::CreateEnvRequest
       field = "scenario_message";
       const auto size = static_cast<std::int64_t>(request.scenario_message().ByteSizeLong());
       if (size > limits.max_scenario_bytes) {
-        return absl::ResourceExhaustedError(absl::StrCat("scenario_message: ", size,
-                                                         " bytes, the server's limit is ", limits.max_scenario_bytes,
-                                                         " (--max-scenario-bytes)"));
+        return absl::ResourceExhaustedError(absl::StrCat("scenario_message: ", size, " bytes, the server's limit is ",
+                                                         limits.max_scenario_bytes, " (--max-scenario-bytes)"));
       }
       spec = env::ScenarioFromProto(request.scenario_message(), "scenario_message");
       break;
@@ -160,8 +159,8 @@ absl::StatusOr<env::ResetOptions> ResetOptionsFromProto(const v1::ResetOptions& 
 
 absl::Status CheckAction(const v1::StepRequest& request) {
   if (request.action_size() != env::kActionSize) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("action: ", request.action_size(), " values, need exactly ", env::kActionSize, " (vx, vy) in m/s"));
+    return absl::InvalidArgumentError(absl::StrCat("action: ", request.action_size(), " values, need exactly ",
+                                                   env::kActionSize, " (vx, vy) in m/s"));
   }
   for (int i = 0; i < request.action_size(); ++i) {
     if (!std::isfinite(request.action(i))) {
@@ -263,8 +262,8 @@ absl::StatusOr<env::RenderOptions> RenderOptionsFromProto(const v1::RenderOption
   }
   o.trail_length = proto.trail_length();
   if (static_cast<int>(proto.caption().size()) > env::kMaxRenderText) {
-    return absl::InvalidArgumentError(absl::StrCat("options.caption: ", proto.caption().size(), " bytes, at most ",
-                                                   env::kMaxRenderText));
+    return absl::InvalidArgumentError(
+        absl::StrCat("options.caption: ", proto.caption().size(), " bytes, at most ", env::kMaxRenderText));
   }
   o.draw_grid = !proto.has_draw_grid() || proto.draw_grid();
   o.draw_goals = !proto.has_draw_goals() || proto.draw_goals();
@@ -297,8 +296,8 @@ absl::StatusOr<std::vector<Path2>> PredictionPathsFromProto(const v1::Prediction
     }
     seen[t.agent()] = true;
     if (t.xy_size() % 2 != 0 || t.xy_size() > 2 * kMaxPathKnots) {
-      return absl::InvalidArgumentError(absl::StrCat(f, ".xy: ", t.xy_size(), " values, need shape [K, 2] with K <= ",
-                                                     kMaxPathKnots));
+      return absl::InvalidArgumentError(
+          absl::StrCat(f, ".xy: ", t.xy_size(), " values, need shape [K, 2] with K <= ", kMaxPathKnots));
     }
     Path2& path = paths[t.agent()];
     path.reserve(static_cast<size_t>(t.xy_size() / 2));

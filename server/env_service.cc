@@ -101,9 +101,9 @@ grpc::ServerUnaryReactor* EnvServiceImpl::ListScenarios(grpc::CallbackServerCont
 grpc::ServerUnaryReactor* EnvServiceImpl::CreateEnv(grpc::CallbackServerContext* context,
                                                     const v1::CreateEnvRequest* request,
                                                     v1::CreateEnvResponse* response) {
-  return RunUnary(core_, context, "EnvService/CreateEnv",
-                  [this, context, request, response] { return DoCreate(context, *request, response); }, nullptr,
-                  Admit(*request));
+  return RunUnary(
+      core_, context, "EnvService/CreateEnv",
+      [this, context, request, response] { return DoCreate(context, *request, response); }, nullptr, Admit(*request));
 }
 
 grpc::ServerUnaryReactor* EnvServiceImpl::Reset(grpc::CallbackServerContext* context, const v1::ResetRequest* request,
@@ -130,18 +130,17 @@ RawBidiReactor* EnvServiceImpl::OpenStepStream(grpc::CallbackServerContext* cont
 }
 
 grpc::ServerUnaryReactor* EnvServiceImpl::CloseEnv(grpc::CallbackServerContext* context,
-                                                   const v1::CloseEnvRequest* request,
-                                                   v1::CloseEnvResponse* response) {
+                                                   const v1::CloseEnvRequest* request, v1::CloseEnvResponse* response) {
   return RunUnary(
-      core_, context, "EnvService/CloseEnv", [this, request, response] { return DoClose(*request, response); },
-      nullptr, Admit(*request, Lane::kLight));
+      core_, context, "EnvService/CloseEnv", [this, request, response] { return DoClose(*request, response); }, nullptr,
+      Admit(*request, Lane::kLight));
 }
 
 grpc::ServerUnaryReactor* EnvServiceImpl::Render(grpc::CallbackServerContext* context, const v1::RenderRequest* request,
                                                  v1::RenderResponse* response) {
   return RunUnary(
-      core_, context, "EnvService/Render", [this, request, response] { return DoRender(*request, response); },
-      nullptr, Admit(*request));
+      core_, context, "EnvService/Render", [this, request, response] { return DoRender(*request, response); }, nullptr,
+      Admit(*request));
 }
 
 absl::Status EnvServiceImpl::DoCreate(const grpc::CallbackServerContext* context, const v1::CreateEnvRequest& request,
@@ -184,9 +183,9 @@ absl::Status EnvServiceImpl::DoCreate(const grpc::CallbackServerContext* context
   constexpr std::int64_t kReplyOverhead = 256;  // env_id and framing
   if (const auto bytes = static_cast<std::int64_t>(spec_proto.ByteSizeLong()) + kReplyOverhead;
       bytes > core_.options.max_message_bytes) {
-    return absl::ResourceExhaustedError(absl::StrCat(
-        "the env's EnvSpec is ", bytes, " bytes, more than the server's message limit of ",
-        core_.options.max_message_bytes, " bytes (--max-message-bytes): no env was created"));
+    return absl::ResourceExhaustedError(
+        absl::StrCat("the env's EnvSpec is ", bytes, " bytes, more than the server's message limit of ",
+                     core_.options.max_message_bytes, " bytes (--max-message-bytes): no env was created"));
   }
   absl::StatusOr<Registry<EnvState>::EntryPtr> entry = envs_.Add(std::move(state), request.client_label());
   if (!entry.ok()) return entry.status();
@@ -277,10 +276,10 @@ std::optional<absl::Status> EnvServiceImpl::CheckExpectedStep(const v1::StepRequ
     *response = last->response;  // the retry of the step just applied: its response again
     return absl::OkStatus();
   }
-  return absl::FailedPreconditionError(absl::StrCat(
-      "expected_step: the request expects the env at step ", request.expected_step(), ", it is at step ", at,
-      state.reset_once ? "" : " (not reset yet)",
-      " (a step applied twice or skipped; only the retry of the last step applied is answered again)"));
+  return absl::FailedPreconditionError(
+      absl::StrCat("expected_step: the request expects the env at step ", request.expected_step(), ", it is at step ",
+                   at, state.reset_once ? "" : " (not reset yet)",
+                   " (a step applied twice or skipped; only the retry of the last step applied is answered again)"));
 }
 
 absl::Status EnvServiceImpl::DoClose(const v1::CloseEnvRequest& request, v1::CloseEnvResponse* response) {
@@ -335,9 +334,9 @@ absl::Status EnvServiceImpl::DoRender(const v1::RenderRequest& request, v1::Rend
     frame.predictions = *std::move(paths);
   } else if (session.has_value()) {
     if (session->num_agents != num_agents) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "session_id: the session predicts ", session->num_agents, " agents, the env has ", num_agents,
-          " (create the session from this env's EnvSpec.scene)"));
+      return absl::InvalidArgumentError(absl::StrCat("session_id: the session predicts ", session->num_agents,
+                                                     " agents, the env has ", num_agents,
+                                                     " (create the session from this env's EnvSpec.scene)"));
     }
     if (session->prediction.has_value()) frame.predictions = std::move(session->prediction->trajectories);
     frame.predictor = session->kind;
@@ -364,11 +363,11 @@ absl::Status EnvServiceImpl::DoRender(const v1::RenderRequest& request, v1::Rend
   }
   const std::int64_t bytes = static_cast<std::int64_t>(png->size() + rgb.size());
   if (bytes + kRenderResponseOverhead > limit) {
-    return absl::ResourceExhaustedError(absl::StrFormat(
-        "the %dx%d frame is %d bytes (PNG%s), more than the server's message limit of %d bytes "
-        "(--max-message-bytes): ask for a smaller image%s",
-        transform->width, transform->height, bytes, request.include_rgb() ? " and RGB" : "", limit,
-        request.include_rgb() ? ", or for the PNG only" : ""));
+    return absl::ResourceExhaustedError(
+        absl::StrFormat("the %dx%d frame is %d bytes (PNG%s), more than the server's message limit of %d bytes "
+                        "(--max-message-bytes): ask for a smaller image%s",
+                        transform->width, transform->height, bytes, request.include_rgb() ? " and RGB" : "", limit,
+                        request.include_rgb() ? ", or for the PNG only" : ""));
   }
   response->set_env_id(request.env_id());
   response->set_step(static_cast<std::uint32_t>(frame.step.value_or(0)));
@@ -448,25 +447,26 @@ int EnvServiceImpl::slots_in_use() const { return slots_.used(); }
 grpc::ServerUnaryReactor* EnvServiceImpl::CreateVectorEnv(grpc::CallbackServerContext* context,
                                                           const v1::CreateVectorEnvRequest* request,
                                                           v1::CreateVectorEnvResponse* response) {
-  return RunUnary(core_, context, "EnvService/CreateVectorEnv",
-                  [this, context, request, response] { return DoCreateVector(context, *request, response); },
-                  nullptr, Admit(*request));
+  return RunUnary(
+      core_, context, "EnvService/CreateVectorEnv",
+      [this, context, request, response] { return DoCreateVector(context, *request, response); }, nullptr,
+      Admit(*request));
 }
 
 grpc::ServerUnaryReactor* EnvServiceImpl::VectorReset(grpc::CallbackServerContext* context,
                                                       const v1::VectorResetRequest* request,
                                                       v1::VectorResetResponse* response) {
-  return RunUnary(core_, context, "EnvService/VectorReset",
-                  [this, request, response] { return DoVectorReset(*request, response); }, nullptr,
-                  Admit(*request));
+  return RunUnary(
+      core_, context, "EnvService/VectorReset", [this, request, response] { return DoVectorReset(*request, response); },
+      nullptr, Admit(*request));
 }
 
 grpc::ServerUnaryReactor* EnvServiceImpl::VectorStep(grpc::CallbackServerContext* context,
                                                      const v1::VectorStepRequest* request,
                                                      v1::VectorStepResponse* response) {
-  return RunUnary(core_, context, "EnvService/VectorStep",
-                  [this, request, response] { return DoVectorStep(*request, response); }, nullptr,
-                  Admit(*request));
+  return RunUnary(
+      core_, context, "EnvService/VectorStep", [this, request, response] { return DoVectorStep(*request, response); },
+      nullptr, Admit(*request));
 }
 
 RawBidiReactor* EnvServiceImpl::OpenVectorStepStream(grpc::CallbackServerContext* context) {
@@ -479,9 +479,9 @@ RawBidiReactor* EnvServiceImpl::OpenVectorStepStream(grpc::CallbackServerContext
 grpc::ServerUnaryReactor* EnvServiceImpl::CloseVectorEnv(grpc::CallbackServerContext* context,
                                                          const v1::CloseVectorEnvRequest* request,
                                                          v1::CloseVectorEnvResponse* response) {
-  return RunUnary(core_, context, "EnvService/CloseVectorEnv",
-                  [this, request, response] { return DoCloseVector(*request, response); }, nullptr,
-                  Admit(*request, Lane::kLight));
+  return RunUnary(
+      core_, context, "EnvService/CloseVectorEnv",
+      [this, request, response] { return DoCloseVector(*request, response); }, nullptr, Admit(*request, Lane::kLight));
 }
 
 absl::Status EnvServiceImpl::DoCreateVector(const grpc::CallbackServerContext* context,
@@ -536,16 +536,16 @@ absl::Status EnvServiceImpl::DoCreateVector(const grpc::CallbackServerContext* c
   if (!entry.ok()) return entry.status();
   keep_slots = true;
   response->set_vector_env_id((*entry)->id);
-  core_.log.Info("vector_env_created", {{"vector_env_id", (*entry)->id},
-                                        {"scenario", response->spec().scenario()},
-                                        {"num_envs", static_cast<std::int64_t>(options->num_envs)},
-                                        {"threads", static_cast<std::int64_t>(options->threads)},
-                                        {"autoreset_mode",
-                                         std::string(env::AutoresetModeName(options->autoreset_mode))},
-                                        {"predictor", options->predictor},
-                                        {"label", request.client_label()},
-                                        {"peer", context->peer()},
-                                        {"env_slots_in_use", static_cast<std::int64_t>(slots_.used())}});
+  core_.log.Info("vector_env_created",
+                 {{"vector_env_id", (*entry)->id},
+                  {"scenario", response->spec().scenario()},
+                  {"num_envs", static_cast<std::int64_t>(options->num_envs)},
+                  {"threads", static_cast<std::int64_t>(options->threads)},
+                  {"autoreset_mode", std::string(env::AutoresetModeName(options->autoreset_mode))},
+                  {"predictor", options->predictor},
+                  {"label", request.client_label()},
+                  {"peer", context->peer()},
+                  {"env_slots_in_use", static_cast<std::int64_t>(slots_.used())}});
   return absl::OkStatus();
 }
 

@@ -34,9 +34,9 @@
 namespace {
 
 constexpr int kMaxWorkers = 1024;
-constexpr double kMaxSeconds = 365.0 * 24 * 3600;      // a year: far beyond any sensible timeout
+constexpr double kMaxSeconds = 365.0 * 24 * 3600;  // a year: far beyond any sensible timeout
 constexpr double kMaxShutdownGraceSeconds = 3600.0;
-constexpr double kMaxSessionMemoryMb = 1 << 24;       // 16 TiB
+constexpr double kMaxSessionMemoryMb = 1 << 24;  // 16 TiB
 
 // A number in [lo, hi]; unlike CLI::Range it refuses NaN (every comparison with NaN is false).
 CLI::Validator InRange(double lo, double hi) {
@@ -92,59 +92,79 @@ int main(int argc, char** argv) {
 
   CLI::App app{"atomd: the AToM Gym gRPC server (environments, predictors, planner)"};
   app.add_option("--listen", options.listen, "host:port to listen on (port 0: pick a free port and print it)")
-      ->capture_default_str()->check(ListenAddress());
+      ->capture_default_str()
+      ->check(ListenAddress());
   app.add_option("--workers", options.workers, "worker threads for the services' work (0: one per hardware thread)")
-      ->capture_default_str()->check(InRange(0, kMaxWorkers));
+      ->capture_default_str()
+      ->check(InRange(0, kMaxWorkers));
   app.add_option("--light-workers", options.light_workers,
                  "worker threads for calls that cannot take long (lists, closes, cheap steps, cv/sf Observes)")
-      ->capture_default_str()->check(InRange(1, kMaxWorkers));
+      ->capture_default_str()
+      ->check(InRange(1, kMaxWorkers));
   app.add_option("--max-queue", options.max_queue, "requests waiting for a worker (per lane) before RESOURCE_EXHAUSTED")
-      ->capture_default_str()->check(InRange(1, 1 << 20));
-  app.add_option("--max-queue-mb", queue_mb, "bytes (MiB) the requests waiting for a worker may hold together")
-      ->capture_default_str()->check(InRange(1, 1 << 20));
-  app.add_option("--max-envs", options.max_envs, "open environments at most")->capture_default_str()
+      ->capture_default_str()
       ->check(InRange(1, 1 << 20));
-  app.add_option("--max-sessions", options.max_sessions, "open predictor sessions at most")->capture_default_str()
+  app.add_option("--max-queue-mb", queue_mb, "bytes (MiB) the requests waiting for a worker may hold together")
+      ->capture_default_str()
+      ->check(InRange(1, 1 << 20));
+  app.add_option("--max-envs", options.max_envs, "open environments at most")
+      ->capture_default_str()
+      ->check(InRange(1, 1 << 20));
+  app.add_option("--max-sessions", options.max_sessions, "open predictor sessions at most")
+      ->capture_default_str()
       ->check(InRange(1, 1 << 20));
   app.add_option("--max-envs-per-peer", options.max_envs_per_peer,
                  "open environments one client address may hold (0: only --max-envs applies)")
-      ->capture_default_str()->check(InRange(0, 1 << 20));
+      ->capture_default_str()
+      ->check(InRange(0, 1 << 20));
   app.add_option("--max-sessions-per-peer", options.max_sessions_per_peer,
                  "open predictor sessions one client address may hold (0: only --max-sessions applies)")
-      ->capture_default_str()->check(InRange(0, 1 << 20));
+      ->capture_default_str()
+      ->check(InRange(0, 1 << 20));
   app.add_option("--max-streams", options.max_streams, "open streams (StepStream, ObserveStream, ...) in total")
-      ->capture_default_str()->check(InRange(1, 1 << 20));
+      ->capture_default_str()
+      ->check(InRange(1, 1 << 20));
   app.add_option("--max-streams-per-connection", options.max_streams_per_connection,
                  "concurrent calls one client connection may have open (HTTP/2 max concurrent streams)")
-      ->capture_default_str()->check(InRange(1, 1 << 20));
+      ->capture_default_str()
+      ->check(InRange(1, 1 << 20));
   app.add_option("--max-vector-envs", options.max_vector_envs,
                  "largest num_envs of one vector env (each sub-env counts against --max-envs)")
-      ->capture_default_str()->check(InRange(1, atom::env::kMaxVectorEnvs));
+      ->capture_default_str()
+      ->check(InRange(1, atom::env::kMaxVectorEnvs));
   app.add_option("--max-vector-threads", options.max_vector_threads, "largest threads of one vector env")
-      ->capture_default_str()->check(InRange(1, 64));
+      ->capture_default_str()
+      ->check(InRange(1, 64));
   app.add_option("--idle-timeout", idle_timeout_s, "seconds after which an unused env/session is closed (0: never)")
-      ->capture_default_str()->check(InRange(0, kMaxSeconds));
+      ->capture_default_str()
+      ->check(InRange(0, kMaxSeconds));
   app.add_option("--max-message-bytes", options.max_message_bytes, "largest message received or sent")
-      ->capture_default_str()->check(InRange(4096, 1 << 30));
+      ->capture_default_str()
+      ->check(InRange(4096, 1 << 30));
   app.add_option("--max-scenario-bytes", options.max_scenario_bytes, "largest inline scenario of CreateEnv")
-      ->capture_default_str()->check(InRange(1, 1 << 30));
+      ->capture_default_str()
+      ->check(InRange(1, 1 << 30));
   app.add_option("--max-predictor-threads", options.max_predictor_threads, "largest AtomConfig.threads per session")
-      ->capture_default_str()->check(InRange(1, 64));
+      ->capture_default_str()
+      ->check(InRange(1, 64));
   app.add_option("--max-observe-seconds", options.max_observe_seconds,
                  "deadline of one Observe, all its game solves together (0: none)")
-      ->capture_default_str()->check(InRange(0, kMaxSeconds));
+      ->capture_default_str()
+      ->check(InRange(0, kMaxSeconds));
   app.add_option("--max-session-memory-mb", session_memory_mb, "estimated memory all predictor sessions may hold")
-      ->capture_default_str()->check(InRange(1, kMaxSessionMemoryMb));
+      ->capture_default_str()
+      ->check(InRange(1, kMaxSessionMemoryMb));
   CLI::Option* tls_cert_flag =
       app.add_option("--tls-cert", tls_cert, "PEM server certificate (chain) file: enables TLS");
   CLI::Option* tls_key_flag = app.add_option("--tls-key", tls_key, "PEM private key file of --tls-cert");
-  CLI::Option* tls_client_ca_flag = app.add_option(
-      "--tls-client-ca", tls_client_ca, "PEM CA file: require client certificates signed by it (mTLS)");
+  CLI::Option* tls_client_ca_flag =
+      app.add_option("--tls-client-ca", tls_client_ca, "PEM CA file: require client certificates signed by it (mTLS)");
   CLI::Option* token_flag =
       app.add_option("--auth-token-file", token_file,
                      "file holding a bearer token every call must carry (metadata 'authorization: Bearer <token>')");
   app.add_option("--shutdown-grace", shutdown_grace_s, "seconds in-flight calls may take to finish on SIGTERM/SIGINT")
-      ->capture_default_str()->check(InRange(0, kMaxShutdownGraceSeconds));
+      ->capture_default_str()
+      ->check(InRange(0, kMaxShutdownGraceSeconds));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -46,7 +46,7 @@ absl::StatusOr<PlanningProblem> PlanningProblemFromProto(const v1::PlanRequest& 
     const int values = h.path_xy_size();
     if (values < 2 || values % 2 != 0 || values > 2 * kMaxPathKnots) {
       return Bad(f + ".path_xy", absl::StrCat(values, " values, need shape [K, 2] with K in 1..", kMaxPathKnots,
-                                             " (an even number of values)"));
+                                              " (an even number of values)"));
     }
     PredictedHuman& out = problem.humans[j];
     out.path.resize(values / 2);
@@ -80,10 +80,16 @@ absl::StatusOr<SamplingMpcParams> PlannerParamsFromProto(const v1::PlanRequest& 
     params.num_headings = static_cast<int>(p.num_headings());
   }
   switch (p.heading_frame()) {
-    case v1::HEADING_FRAME_UNSPECIFIED: break;
-    case v1::HEADING_FRAME_GOAL: params.heading_frame = HeadingFrame::kGoal; break;
-    case v1::HEADING_FRAME_WORLD: params.heading_frame = HeadingFrame::kWorld; break;
-    default: return Bad("params.heading_frame", absl::StrCat("unknown value ", p.heading_frame()));
+    case v1::HEADING_FRAME_UNSPECIFIED:
+      break;
+    case v1::HEADING_FRAME_GOAL:
+      params.heading_frame = HeadingFrame::kGoal;
+      break;
+    case v1::HEADING_FRAME_WORLD:
+      params.heading_frame = HeadingFrame::kWorld;
+      break;
+    default:
+      return Bad("params.heading_frame", absl::StrCat("unknown value ", p.heading_frame()));
   }
   if (p.speed_fractions_size() > 0) {
     if (p.speed_fractions_size() > 32) {

@@ -7,11 +7,11 @@
 
 namespace atom::server {
 
-grpc::ServerUnaryReactor* PlannerServiceImpl::Plan(grpc::CallbackServerContext* context,
-                                                   const v1::PlanRequest* request, v1::PlanResponse* response) {
+grpc::ServerUnaryReactor* PlannerServiceImpl::Plan(grpc::CallbackServerContext* context, const v1::PlanRequest* request,
+                                                   v1::PlanResponse* response) {
   return RunUnary(
-      core_, context, "PlannerService/Plan", [this, request, response] { return DoPlan(*request, response); },
-      nullptr, Admit(*request));
+      core_, context, "PlannerService/Plan", [this, request, response] { return DoPlan(*request, response); }, nullptr,
+      Admit(*request));
 }
 
 double PlannerServiceImpl::EstimatePlanWork(const v1::PlanRequest& request) {

@@ -18,13 +18,15 @@ absl::Status Bad(std::string_view field, std::string_view reason) {
 // Optional scalar checks: apply `value` to *out if the field is present and in range.
 absl::Status Positive(bool has, double value, const std::string& field, double* out) {
   if (!has) return absl::OkStatus();
-  if (!(std::isfinite(value) && value > 0.0)) return Bad(field, absl::StrCat("must be finite and > 0 (got ", value, ")"));
+  if (!(std::isfinite(value) && value > 0.0))
+    return Bad(field, absl::StrCat("must be finite and > 0 (got ", value, ")"));
   *out = value;
   return absl::OkStatus();
 }
 absl::Status NonNegative(bool has, double value, const std::string& field, double* out) {
   if (!has) return absl::OkStatus();
-  if (!(std::isfinite(value) && value >= 0.0)) return Bad(field, absl::StrCat("must be finite and >= 0 (got ", value, ")"));
+  if (!(std::isfinite(value) && value >= 0.0))
+    return Bad(field, absl::StrCat("must be finite and >= 0 (got ", value, ")"));
   *out = value;
   return absl::OkStatus();
 }
@@ -35,16 +37,16 @@ absl::Status AnyFinite(bool has, double value, const std::string& field, double*
   return absl::OkStatus();
 }
 
-#define ATOM_RETURN_IF_ERROR(expr)              \
-  do {                                          \
+#define ATOM_RETURN_IF_ERROR(expr)                     \
+  do {                                                 \
     if (absl::Status _s = (expr); !_s.ok()) return _s; \
   } while (false)
 
 // θ entries: v_max > 0, preferred distance >= 0.
 absl::Status ApplyBehaviour(const v1::BehaviourParams& p, const std::string& field, BehaviourParams* out) {
   ATOM_RETURN_IF_ERROR(Positive(p.has_v_max(), p.v_max(), field + ".v_max", &out->v_max));
-  ATOM_RETURN_IF_ERROR(NonNegative(p.has_preferred_distance(), p.preferred_distance(),
-                                   field + ".preferred_distance", &out->preferred_distance));
+  ATOM_RETURN_IF_ERROR(NonNegative(p.has_preferred_distance(), p.preferred_distance(), field + ".preferred_distance",
+                                   &out->preferred_distance));
   return absl::OkStatus();
 }
 // Standard deviations: both > 0.
@@ -62,26 +64,39 @@ absl::Status ApplyCosts(const v1::GameCostConfig& p, GameCostParams* out) {
   ATOM_RETURN_IF_ERROR(NonNegative(w.has_goal(), w.goal(), f + ".weights.goal", &out->weights.goal));
   ATOM_RETURN_IF_ERROR(Positive(w.has_control(), w.control(), f + ".weights.control", &out->weights.control));
   ATOM_RETURN_IF_ERROR(NonNegative(w.has_speed(), w.speed(), f + ".weights.speed", &out->weights.speed));
-  ATOM_RETURN_IF_ERROR(NonNegative(w.has_proximity(), w.proximity(), f + ".weights.proximity", &out->weights.proximity));
+  ATOM_RETURN_IF_ERROR(
+      NonNegative(w.has_proximity(), w.proximity(), f + ".weights.proximity", &out->weights.proximity));
   ATOM_RETURN_IF_ERROR(NonNegative(w.has_obstacle(), w.obstacle(), f + ".weights.obstacle", &out->weights.obstacle));
   switch (p.goal_shape()) {
-    case v1::GOAL_COST_SHAPE_UNSPECIFIED: break;
-    case v1::GOAL_COST_SHAPE_QUADRATIC: out->goal_shape = GoalCostShape::kQuadratic; break;
-    case v1::GOAL_COST_SHAPE_DISTANCE: out->goal_shape = GoalCostShape::kDistance; break;
-    default: return Bad(f + ".goal_shape", absl::StrCat("unknown value ", p.goal_shape()));
+    case v1::GOAL_COST_SHAPE_UNSPECIFIED:
+      break;
+    case v1::GOAL_COST_SHAPE_QUADRATIC:
+      out->goal_shape = GoalCostShape::kQuadratic;
+      break;
+    case v1::GOAL_COST_SHAPE_DISTANCE:
+      out->goal_shape = GoalCostShape::kDistance;
+      break;
+    default:
+      return Bad(f + ".goal_shape", absl::StrCat("unknown value ", p.goal_shape()));
   }
   ATOM_RETURN_IF_ERROR(Positive(p.has_goal_epsilon(), p.goal_epsilon(), f + ".goal_epsilon", &out->goal_epsilon));
   if (p.has_goal_time_weighted()) out->goal_time_weighted = p.goal_time_weighted();
   ATOM_RETURN_IF_ERROR(
       NonNegative(p.has_obstacle_margin(), p.obstacle_margin(), f + ".obstacle_margin", &out->obstacle_margin));
-  ATOM_RETURN_IF_ERROR(NonNegative(p.has_activation_smoothing(), p.activation_smoothing(),
-                                   f + ".activation_smoothing", &out->activation_smoothing));
+  ATOM_RETURN_IF_ERROR(NonNegative(p.has_activation_smoothing(), p.activation_smoothing(), f + ".activation_smoothing",
+                                   &out->activation_smoothing));
   if (p.has_route_around_obstacles()) out->route_around_obstacles = p.route_around_obstacles();
   switch (p.hessian()) {
-    case v1::HESSIAN_MODE_UNSPECIFIED: break;
-    case v1::HESSIAN_MODE_GAUSS_NEWTON: out->hessian = HessianMode::kGaussNewton; break;
-    case v1::HESSIAN_MODE_EXACT: out->hessian = HessianMode::kExact; break;
-    default: return Bad(f + ".hessian", absl::StrCat("unknown value ", p.hessian()));
+    case v1::HESSIAN_MODE_UNSPECIFIED:
+      break;
+    case v1::HESSIAN_MODE_GAUSS_NEWTON:
+      out->hessian = HessianMode::kGaussNewton;
+      break;
+    case v1::HESSIAN_MODE_EXACT:
+      out->hessian = HessianMode::kExact;
+      break;
+    default:
+      return Bad(f + ".hessian", absl::StrCat("unknown value ", p.hessian()));
   }
   return absl::OkStatus();
 }
@@ -89,11 +104,17 @@ absl::Status ApplyCosts(const v1::GameCostConfig& p, GameCostParams* out) {
 absl::Status ApplySolver(const v1::SolverConfig& p, AtomPredictorParams* out) {
   const std::string f = "config.atom.solver";
   switch (p.nash()) {
-    case v1::NASH_EQUILIBRIUM_UNSPECIFIED: break;
+    case v1::NASH_EQUILIBRIUM_UNSPECIFIED:
+      break;
     // The equilibrium is the solver's setting (IlqSolverParams::nash).
-    case v1::NASH_EQUILIBRIUM_FEEDBACK: out->solver.nash = NashKind::kFeedback; break;
-    case v1::NASH_EQUILIBRIUM_OPEN_LOOP: out->solver.nash = NashKind::kOpenLoop; break;
-    default: return Bad(f + ".nash", absl::StrCat("unknown value ", p.nash()));
+    case v1::NASH_EQUILIBRIUM_FEEDBACK:
+      out->solver.nash = NashKind::kFeedback;
+      break;
+    case v1::NASH_EQUILIBRIUM_OPEN_LOOP:
+      out->solver.nash = NashKind::kOpenLoop;
+      break;
+    default:
+      return Bad(f + ".nash", absl::StrCat("unknown value ", p.nash()));
   }
   if (p.has_max_iterations()) {
     if (p.max_iterations() < 1 || p.max_iterations() > 1000) {
@@ -117,11 +138,19 @@ absl::Status ApplyAtom(const v1::AtomConfig& p, const SceneSpec& scene, const v1
                        const ConvertLimits& limits, AtomPredictorParams* out) {
   const std::string f = "config.atom";
   switch (p.dynamics()) {
-    case v1::DYNAMICS_UNSPECIFIED: break;
-    case v1::DYNAMICS_SINGLE_INTEGRATOR: out->dynamics = DynamicsKind::kSingleIntegrator; break;
-    case v1::DYNAMICS_DOUBLE_INTEGRATOR: out->dynamics = DynamicsKind::kDoubleIntegrator; break;
-    case v1::DYNAMICS_UNICYCLE: out->dynamics = DynamicsKind::kUnicycle; break;
-    default: return Bad(f + ".dynamics", absl::StrCat("unknown value ", p.dynamics()));
+    case v1::DYNAMICS_UNSPECIFIED:
+      break;
+    case v1::DYNAMICS_SINGLE_INTEGRATOR:
+      out->dynamics = DynamicsKind::kSingleIntegrator;
+      break;
+    case v1::DYNAMICS_DOUBLE_INTEGRATOR:
+      out->dynamics = DynamicsKind::kDoubleIntegrator;
+      break;
+    case v1::DYNAMICS_UNICYCLE:
+      out->dynamics = DynamicsKind::kUnicycle;
+      break;
+    default:
+      return Bad(f + ".dynamics", absl::StrCat("unknown value ", p.dynamics()));
   }
   ATOM_RETURN_IF_ERROR(ApplyCosts(p.costs(), &out->costs));
   ATOM_RETURN_IF_ERROR(ApplySolver(p.solver(), out));
@@ -129,8 +158,8 @@ absl::Status ApplyAtom(const v1::AtomConfig& p, const SceneSpec& scene, const v1
   ATOM_RETURN_IF_ERROR(ApplyBehaviour(p.robot_prior(), f + ".robot_prior", &out->robot_prior));
   if (p.priors_size() != 0) {
     if (p.priors_size() != scene.num_agents()) {
-      return Bad(f + ".priors", absl::StrCat(p.priors_size(), " entries, need 0 or one per agent (",
-                                            scene.num_agents(), ")"));
+      return Bad(f + ".priors",
+                 absl::StrCat(p.priors_size(), " entries, need 0 or one per agent (", scene.num_agents(), ")"));
     }
     out->priors.clear();
     for (int i = 0; i < p.priors_size(); ++i) {
@@ -149,17 +178,17 @@ absl::Status ApplyAtom(const v1::AtomConfig& p, const SceneSpec& scene, const v1
     out->priors.clear();
     for (int i = 0; i < scene.num_agents(); ++i) {
       BehaviourParams b = scene.kinds[i] == AgentKind::kRobot ? out->robot_prior : out->human_prior;
-      ATOM_RETURN_IF_ERROR(
-          ApplyBehaviour(scene_proto->agents(i).belief_prior(), absl::StrCat("scene.agents[", i, "].belief_prior"), &b));
+      ATOM_RETURN_IF_ERROR(ApplyBehaviour(scene_proto->agents(i).belief_prior(),
+                                          absl::StrCat("scene.agents[", i, "].belief_prior"), &b));
       out->priors.push_back(b);
     }
   }
   ATOM_RETURN_IF_ERROR(ApplySd(p.prior_sd(), f + ".prior_sd", &out->prior_sd));
   ATOM_RETURN_IF_ERROR(ApplySd(p.process_sd(), f + ".process_sd", &out->process_sd));
-  ATOM_RETURN_IF_ERROR(Positive(p.has_position_noise_sd(), p.position_noise_sd(), f + ".position_noise_sd",
-                                &out->position_noise_sd));
-  ATOM_RETURN_IF_ERROR(Positive(p.has_velocity_noise_sd(), p.velocity_noise_sd(), f + ".velocity_noise_sd",
-                                &out->velocity_noise_sd));
+  ATOM_RETURN_IF_ERROR(
+      Positive(p.has_position_noise_sd(), p.position_noise_sd(), f + ".position_noise_sd", &out->position_noise_sd));
+  ATOM_RETURN_IF_ERROR(
+      Positive(p.has_velocity_noise_sd(), p.velocity_noise_sd(), f + ".velocity_noise_sd", &out->velocity_noise_sd));
   ATOM_RETURN_IF_ERROR(ApplyBehaviour(p.theta_min(), f + ".theta_min", &out->theta_min));
   ATOM_RETURN_IF_ERROR(ApplyBehaviour(p.theta_max(), f + ".theta_max", &out->theta_max));
   if (!(out->theta_min.v_max < out->theta_max.v_max) ||
@@ -173,8 +202,9 @@ absl::Status ApplyAtom(const v1::AtomConfig& p, const SceneSpec& scene, const v1
   };
   for (size_t i = 0; i < out->priors.size(); ++i) {
     if (!in_box(out->priors[i])) {
-      return Bad(scene_priors ? absl::StrCat("scene.agents[", i, "].belief_prior") : absl::StrCat(f, ".priors[", i, "]"),
-                 "outside [theta_min, theta_max]");
+      return Bad(
+          scene_priors ? absl::StrCat("scene.agents[", i, "].belief_prior") : absl::StrCat(f, ".priors[", i, "]"),
+          "outside [theta_min, theta_max]");
     }
   }
   if (out->priors.empty()) {
@@ -197,7 +227,7 @@ absl::Status ApplyAtom(const v1::AtomConfig& p, const SceneSpec& scene, const v1
   if (p.has_threads()) {
     if (p.threads() < 1 || p.threads() > static_cast<std::uint32_t>(limits.max_predictor_threads)) {
       return Bad(f + ".threads", absl::StrCat(p.threads(), ", need 1..", limits.max_predictor_threads,
-                                             " (the server's --max-predictor-threads)"));
+                                              " (the server's --max-predictor-threads)"));
     }
     out->threads = static_cast<int>(p.threads());
   }
@@ -209,7 +239,8 @@ absl::Status ApplySf(const v1::SocialForceConfig& p, const SceneSpec& scene, SfP
   SocialForceParams& m = out->model;
   ATOM_RETURN_IF_ERROR(NonNegative(p.has_v0(), p.v0(), f + ".v0", &m.v0));
   ATOM_RETURN_IF_ERROR(Positive(p.has_sigma(), p.sigma(), f + ".sigma", &m.sigma));
-  ATOM_RETURN_IF_ERROR(NonNegative(p.has_lookahead_time(), p.lookahead_time(), f + ".lookahead_time", &m.lookahead_time));
+  ATOM_RETURN_IF_ERROR(
+      NonNegative(p.has_lookahead_time(), p.lookahead_time(), f + ".lookahead_time", &m.lookahead_time));
   ATOM_RETURN_IF_ERROR(Positive(p.has_tau(), p.tau(), f + ".tau", &m.tau));
   ATOM_RETURN_IF_ERROR(
       NonNegative(p.has_field_of_view_deg(), p.field_of_view_deg(), f + ".field_of_view_deg", &m.field_of_view_deg));
@@ -219,15 +250,17 @@ absl::Status ApplySf(const v1::SocialForceConfig& p, const SceneSpec& scene, SfP
                                 &m.max_speed_multiplier));
   ATOM_RETURN_IF_ERROR(NonNegative(p.has_obstacle_u0(), p.obstacle_u0(), f + ".obstacle_u0", &m.obstacle_u0));
   ATOM_RETURN_IF_ERROR(Positive(p.has_obstacle_r(), p.obstacle_r(), f + ".obstacle_r", &m.obstacle_r));
-  ATOM_RETURN_IF_ERROR(NonNegative(p.has_arrival_radius(), p.arrival_radius(), f + ".arrival_radius", &m.arrival_radius));
+  ATOM_RETURN_IF_ERROR(
+      NonNegative(p.has_arrival_radius(), p.arrival_radius(), f + ".arrival_radius", &m.arrival_radius));
   if (p.has_substeps()) {
-    if (p.substeps() < 1 || p.substeps() > 1000) return Bad(f + ".substeps", absl::StrCat(p.substeps(), ", need 1..1000"));
+    if (p.substeps() < 1 || p.substeps() > 1000)
+      return Bad(f + ".substeps", absl::StrCat(p.substeps(), ", need 1..1000"));
     out->substeps = static_cast<int>(p.substeps());
   }
   if (p.preferred_speeds_size() != 0) {
     if (p.preferred_speeds_size() != scene.num_agents()) {
       return Bad(f + ".preferred_speeds", absl::StrCat(p.preferred_speeds_size(), " entries, need 0 or one per agent (",
-                                                      scene.num_agents(), ")"));
+                                                       scene.num_agents(), ")"));
     }
     out->preferred_speeds.clear();
     for (int i = 0; i < p.preferred_speeds_size(); ++i) {
@@ -258,9 +291,15 @@ absl::StatusOr<SceneSpec> SceneFromProto(const v1::Scene& proto, std::string_vie
     const v1::SceneAgent& a = proto.agents(i);
     const std::string f = absl::StrCat(field, ".agents[", i, "]");
     switch (a.kind()) {
-      case v1::AGENT_KIND_ROBOT: scene.kinds.push_back(AgentKind::kRobot); break;
-      case v1::AGENT_KIND_HUMAN: scene.kinds.push_back(AgentKind::kHuman); any_human = true; break;
-      default: return Bad(f + ".kind", "must be AGENT_KIND_ROBOT or AGENT_KIND_HUMAN");
+      case v1::AGENT_KIND_ROBOT:
+        scene.kinds.push_back(AgentKind::kRobot);
+        break;
+      case v1::AGENT_KIND_HUMAN:
+        scene.kinds.push_back(AgentKind::kHuman);
+        any_human = true;
+        break;
+      default:
+        return Bad(f + ".kind", "must be AGENT_KIND_ROBOT or AGENT_KIND_HUMAN");
     }
     const Vec2 goal(a.goal().x(), a.goal().y());
     if (!goal.allFinite()) return Bad(f + ".goal", "not finite");

@@ -35,9 +35,10 @@ grpc::ServerUnaryReactor* PredictorServiceImpl::ListPredictors(grpc::CallbackSer
 grpc::ServerUnaryReactor* PredictorServiceImpl::CreateSession(grpc::CallbackServerContext* context,
                                                               const v1::CreateSessionRequest* request,
                                                               v1::CreateSessionResponse* response) {
-  return RunUnary(core_, context, "PredictorService/CreateSession",
-                  [this, context, request, response] { return DoCreate(context, *request, response); }, nullptr,
-                  Admit(*request, Lane::kLight));
+  return RunUnary(
+      core_, context, "PredictorService/CreateSession",
+      [this, context, request, response] { return DoCreate(context, *request, response); }, nullptr,
+      Admit(*request, Lane::kLight));
 }
 
 grpc::ServerUnaryReactor* PredictorServiceImpl::Observe(grpc::CallbackServerContext* context,
@@ -64,8 +65,8 @@ grpc::ServerUnaryReactor* PredictorServiceImpl::CloseSession(grpc::CallbackServe
                                                              const v1::CloseSessionRequest* request,
                                                              v1::CloseSessionResponse* response) {
   return RunUnary(
-      core_, context, "PredictorService/CloseSession", [this, request, response] { return DoClose(*request, response); },
-      nullptr, Admit(*request, Lane::kLight));
+      core_, context, "PredictorService/CloseSession",
+      [this, request, response] { return DoClose(*request, response); }, nullptr, Admit(*request, Lane::kLight));
 }
 
 bool PredictorServiceImpl::Reserve(std::int64_t bytes) {
@@ -111,7 +112,8 @@ absl::Status PredictorServiceImpl::DoCreate(const grpc::CallbackServerContext* c
   };
   absl::StatusOr<SceneSpec> scene = SceneFromProto(request.scene());
   if (!scene.ok()) return scene.status();
-  absl::StatusOr<PredictorConfig> config = PredictorConfigFromProto(request.config(), *scene, core_.limits, &request.scene());
+  absl::StatusOr<PredictorConfig> config =
+      PredictorConfigFromProto(request.config(), *scene, core_.limits, &request.scene());
   if (!config.ok()) return config.status();
   absl::StatusOr<const PredictorEntry*> kind = FindPredictor(request.predictor());
   if (!kind.ok()) return kind.status();
@@ -125,8 +127,8 @@ absl::Status PredictorServiceImpl::DoCreate(const grpc::CallbackServerContext* c
           "prediction, about %.3g s per solver iteration) need at least %.3g s per Observe even if every game "
           "solve converged at once, over %g x the server's budget of %g s (--max-observe-seconds): use fewer "
           "agents, a shorter scene.horizon, more config.atom.threads, or game_static",
-          scene->num_agents(), scene->horizon, request.predictor(), cost.sigma_solves, std::max(1, config->atom.threads),
-          cost.iteration_s, cost.least_s, kRefuseFactor, budget));
+          scene->num_agents(), scene->horizon, request.predictor(), cost.sigma_solves,
+          std::max(1, config->atom.threads), cost.iteration_s, cost.least_s, kRefuseFactor, budget));
     }
     observe_seconds = cost.worst_s;
     // The deadline bounds every Observe: the budget plus about one iteration of each phase.
@@ -134,10 +136,10 @@ absl::Status PredictorServiceImpl::DoCreate(const grpc::CallbackServerContext* c
   }
   const std::int64_t bytes = (*kind)->session_bytes(*scene, *config);
   if (!Reserve(bytes)) {
-    return absl::ResourceExhaustedError(absl::StrFormat(
-        "the session would need about %.1f MB and the server's sessions already hold %.1f of %.1f MB "
-        "(fewer agents, a shorter horizon or fewer threads need less; close idle sessions)",
-        bytes / 1e6, reserved_bytes_.load() / 1e6, core_.options.max_session_bytes / 1e6));
+    return absl::ResourceExhaustedError(
+        absl::StrFormat("the session would need about %.1f MB and the server's sessions already hold %.1f of %.1f MB "
+                        "(fewer agents, a shorter horizon or fewer threads need less; close idle sessions)",
+                        bytes / 1e6, reserved_bytes_.load() / 1e6, core_.options.max_session_bytes / 1e6));
   }
   absl::StatusOr<std::unique_ptr<Predictor>> predictor = MakePredictor(request.predictor(), *scene, *config);
   if (!predictor.ok()) {
@@ -197,12 +199,12 @@ absl::Status PredictorServiceImpl::DoObserve(const v1::ObserveRequest& request, 
   if (!prediction.ok()) {
     if (prediction.status().code() != absl::StatusCode::kCancelled) return prediction.status();
     if (core_.stopping.load()) {
-      return absl::UnavailableError(absl::StrCat(
-          "server shutting down: the Observe was stopped and the session is unchanged (", prediction.status().message(),
-          ")"));
+      return absl::UnavailableError(
+          absl::StrCat("server shutting down: the Observe was stopped and the session is unchanged (",
+                       prediction.status().message(), ")"));
     }
-    return absl::CancelledError(absl::StrCat("the call was cancelled (client deadline or disconnect): ",
-                                             prediction.status().message()));
+    return absl::CancelledError(
+        absl::StrCat("the call was cancelled (client deadline or disconnect): ", prediction.status().message()));
   }
   if (interrupt.reason() == StopReason::kDeadline) {
     std::string& message = prediction->solver.message;
@@ -235,8 +237,7 @@ absl::StatusOr<PredictorServiceImpl::PredictionSnapshot> PredictorServiceImpl::L
   return PredictionSnapshot{state.kind, state.predictor->Scene().num_agents(), state.last_prediction};
 }
 
-absl::Status PredictorServiceImpl::DoClose(const v1::CloseSessionRequest& request,
-                                           v1::CloseSessionResponse* response) {
+absl::Status PredictorServiceImpl::DoClose(const v1::CloseSessionRequest& request, v1::CloseSessionResponse* response) {
   absl::StatusOr<Registry<SessionState>::EntryPtr> entry = sessions_.Remove(request.session_id());
   if (!entry.ok()) return entry.status();
   response->set_observations((*entry)->value.sequence);

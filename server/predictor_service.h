@@ -19,8 +19,8 @@
 //  - its cancellation is the call's (client deadline, disconnect: CANCELLED) or the server's
 //    shutdown (ServerCore::stopping: UNAVAILABLE, "server shutting down", so that the exit
 //    takes one iteration, not the solve). Only game predictors (atom, game_static) stop: cv and
-//    sf Observes take microseconds and finish within the grace like every other call. A cancelled Observe leaves the session as before the
-//    call (θ̂, P, previous observation, step, sequence; only a begin_round request has begun its
+//    sf Observes take microseconds and finish within the grace like every other call. A cancelled Observe leaves the
+//    session as before the call (θ̂, P, previous observation, step, sequence; only a begin_round request has begun its
 //    round, which its retry repeats harmlessly): a retry is safe.
 // Admission. CreateSession computes the session's per-Observe cost (atom/cost_model.h) and
 // refuses a game session (RESOURCE_EXHAUSTED) whose cheapest possible Observe — every game
@@ -96,9 +96,9 @@ class PredictorServiceImpl final : public CheckedStreams<v1::PredictorService::C
     std::int64_t bytes = 0;  // reserved against the memory budget; constant
     std::uint64_t sequence = 0;
     std::optional<Prediction> last_prediction{};  // of the last successful Observe (Render)
-    double observe_seconds = 0.0;  // EstimateObserveSeconds; constant, readable without the lock
-    std::string peer{};            // PeerKey of the creator (--max-sessions-per-peer)
-    std::string request_id{};      // CreateSession's, forgotten when the session closes
+    double observe_seconds = 0.0;                 // EstimateObserveSeconds; constant, readable without the lock
+    std::string peer{};                           // PeerKey of the creator (--max-sessions-per-peer)
+    std::string request_id{};                     // CreateSession's, forgotten when the session closes
   };
   using Entry = Registry<SessionState>::Entry;
 

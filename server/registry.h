@@ -46,10 +46,10 @@ class Registry {
     const std::string id;
     const std::string label;
     const std::int64_t created_ns = MonotonicNanos();
-    std::mutex mutex;      // serialises calls on this id
-    T value;               // guarded by mutex
-    bool closed = false;   // guarded by mutex
-    int active = 0;        // guarded by the registry's mutex: leases alive
+    std::mutex mutex;     // serialises calls on this id
+    T value;              // guarded by mutex
+    bool closed = false;  // guarded by mutex
+    int active = 0;       // guarded by the registry's mutex: leases alive
     std::atomic<std::int64_t> last_used_ns{MonotonicNanos()};
   };
   using EntryPtr = std::shared_ptr<Entry>;
@@ -198,7 +198,8 @@ class Registry {
   absl::Status CapacityLocked() const {
     if (static_cast<int>(entries_.size()) >= max_entries_) {
       return absl::ResourceExhaustedError(absl::StrCat("too many open ", prefix_, "s: the server's limit is ",
-                                                       max_entries_, " (close some, or wait for idle ones to be reclaimed)"));
+                                                       max_entries_,
+                                                       " (close some, or wait for idle ones to be reclaimed)"));
     }
     return absl::OkStatus();
   }

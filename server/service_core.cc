@@ -54,24 +54,42 @@ grpc::Status ToGrpc(const absl::Status& status) {
 
 std::string_view StatusCodeName(absl::StatusCode code) {
   switch (code) {
-    case absl::StatusCode::kOk: return "OK";
-    case absl::StatusCode::kCancelled: return "CANCELLED";
-    case absl::StatusCode::kUnknown: return "UNKNOWN";
-    case absl::StatusCode::kInvalidArgument: return "INVALID_ARGUMENT";
-    case absl::StatusCode::kDeadlineExceeded: return "DEADLINE_EXCEEDED";
-    case absl::StatusCode::kNotFound: return "NOT_FOUND";
-    case absl::StatusCode::kAlreadyExists: return "ALREADY_EXISTS";
-    case absl::StatusCode::kPermissionDenied: return "PERMISSION_DENIED";
-    case absl::StatusCode::kResourceExhausted: return "RESOURCE_EXHAUSTED";
-    case absl::StatusCode::kFailedPrecondition: return "FAILED_PRECONDITION";
-    case absl::StatusCode::kAborted: return "ABORTED";
-    case absl::StatusCode::kOutOfRange: return "OUT_OF_RANGE";
-    case absl::StatusCode::kUnimplemented: return "UNIMPLEMENTED";
-    case absl::StatusCode::kInternal: return "INTERNAL";
-    case absl::StatusCode::kUnavailable: return "UNAVAILABLE";
-    case absl::StatusCode::kDataLoss: return "DATA_LOSS";
-    case absl::StatusCode::kUnauthenticated: return "UNAUTHENTICATED";
-    default: return "UNKNOWN";
+    case absl::StatusCode::kOk:
+      return "OK";
+    case absl::StatusCode::kCancelled:
+      return "CANCELLED";
+    case absl::StatusCode::kUnknown:
+      return "UNKNOWN";
+    case absl::StatusCode::kInvalidArgument:
+      return "INVALID_ARGUMENT";
+    case absl::StatusCode::kDeadlineExceeded:
+      return "DEADLINE_EXCEEDED";
+    case absl::StatusCode::kNotFound:
+      return "NOT_FOUND";
+    case absl::StatusCode::kAlreadyExists:
+      return "ALREADY_EXISTS";
+    case absl::StatusCode::kPermissionDenied:
+      return "PERMISSION_DENIED";
+    case absl::StatusCode::kResourceExhausted:
+      return "RESOURCE_EXHAUSTED";
+    case absl::StatusCode::kFailedPrecondition:
+      return "FAILED_PRECONDITION";
+    case absl::StatusCode::kAborted:
+      return "ABORTED";
+    case absl::StatusCode::kOutOfRange:
+      return "OUT_OF_RANGE";
+    case absl::StatusCode::kUnimplemented:
+      return "UNIMPLEMENTED";
+    case absl::StatusCode::kInternal:
+      return "INTERNAL";
+    case absl::StatusCode::kUnavailable:
+      return "UNAVAILABLE";
+    case absl::StatusCode::kDataLoss:
+      return "DATA_LOSS";
+    case absl::StatusCode::kUnauthenticated:
+      return "UNAUTHENTICATED";
+    default:
+      return "UNKNOWN";
   }
 }
 
@@ -112,8 +130,8 @@ absl::Status PeerQuota::Take(const std::string& peer, int count, std::string_vie
   const auto it = held_.find(peer);
   const int held = it == held_.end() ? 0 : it->second;
   if (held + count > max_per_peer_) {
-    return absl::ResourceExhaustedError(absl::StrCat("too many open ", std::string(what), " from this client (", peer, "): ",
-                                                     count, " more would exceed the per-client limit of ",
+    return absl::ResourceExhaustedError(absl::StrCat("too many open ", std::string(what), " from this client (", peer,
+                                                     "): ", count, " more would exceed the per-client limit of ",
                                                      max_per_peer_, " (", flag_, "; ", held, " held): close some"));
   }
   held_[peer] = held + count;
@@ -135,9 +153,9 @@ absl::Status BusyStatus(const ServerCore& core, Lane lane) {
 }
 
 absl::Status QueueBytesStatus(const ServerCore& core, std::int64_t bytes) {
-  return absl::ResourceExhaustedError(absl::StrCat(
-      "server busy: the requests waiting for a worker hold ", core.queued_bytes.load(), " bytes; ", bytes,
-      " more would pass --max-queue-mb (", core.options.max_queue_bytes >> 20, " MiB); retry later"));
+  return absl::ResourceExhaustedError(
+      absl::StrCat("server busy: the requests waiting for a worker hold ", core.queued_bytes.load(), " bytes; ", bytes,
+                   " more would pass --max-queue-mb (", core.options.max_queue_bytes >> 20, " MiB); retry later"));
 }
 
 void LogRpcError(ServerCore& core, std::string_view method, const grpc::CallbackServerContext* context,
@@ -176,20 +194,21 @@ grpc::ServerUnaryReactor* RunUnary(ServerCore& core, grpc::CallbackServerContext
     return reactor;
   }
   core.in_flight.fetch_add(1);
-  const bool queued = core.PoolFor(admission.lane).TrySubmit(
-      [&core, context, reactor, bytes = admission.bytes, method = std::string(method), work = std::move(work)]() mutable {
-        core.ReleaseQueueBytes(bytes);
-        absl::Status status;
-        if (context->IsCancelled()) {
-          status = absl::CancelledError("cancelled before it ran");
-        } else {
-          if (core.options.before_work_for_testing) core.options.before_work_for_testing(method);
-          status = std::move(work)();
-        }
-        core.in_flight.fetch_sub(1);
-        if (!status.ok()) LogRpcError(core, method, context, status);
-        reactor->Finish(ToGrpc(status));
-      });
+  const bool queued = core.PoolFor(admission.lane)
+                          .TrySubmit([&core, context, reactor, bytes = admission.bytes, method = std::string(method),
+                                      work = std::move(work)]() mutable {
+                            core.ReleaseQueueBytes(bytes);
+                            absl::Status status;
+                            if (context->IsCancelled()) {
+                              status = absl::CancelledError("cancelled before it ran");
+                            } else {
+                              if (core.options.before_work_for_testing) core.options.before_work_for_testing(method);
+                              status = std::move(work)();
+                            }
+                            core.in_flight.fetch_sub(1);
+                            if (!status.ok()) LogRpcError(core, method, context, status);
+                            reactor->Finish(ToGrpc(status));
+                          });
   if (!queued) {
     core.ReleaseQueueBytes(admission.bytes);
     core.in_flight.fetch_sub(1);

@@ -290,7 +290,8 @@ class StreamReactor final : public grpc::ServerBidiReactor<grpc::ByteBuffer, grp
   void Write() {
     bool own_buffer = false;
     write_buffer_.Clear();
-    const grpc::Status serialised = grpc::SerializationTraits<Response>::Serialize(response_, &write_buffer_, &own_buffer);
+    const grpc::Status serialised =
+        grpc::SerializationTraits<Response>::Serialize(response_, &write_buffer_, &own_buffer);
     if (!serialised.ok()) {
       Fail(absl::InternalError(absl::StrCat("cannot serialise the response: ", serialised.error_message())));
       return;

@@ -24,11 +24,16 @@ void SetTensor(v1::DType dtype, std::initializer_list<std::int64_t> shape, const
 
 const char* DTypeName(v1::DType dtype) {
   switch (dtype) {
-    case v1::DTYPE_FLOAT32: return "float32";
-    case v1::DTYPE_FLOAT64: return "float64";
-    case v1::DTYPE_UINT8: return "uint8";
-    case v1::DTYPE_INT32: return "int32";
-    default: return "unspecified";
+    case v1::DTYPE_FLOAT32:
+      return "float32";
+    case v1::DTYPE_FLOAT64:
+      return "float64";
+    case v1::DTYPE_UINT8:
+      return "uint8";
+    case v1::DTYPE_INT32:
+      return "int32";
+    default:
+      return "unspecified";
   }
 }
 
@@ -38,12 +43,17 @@ absl::StatusOr<env::ScenarioSpec> ScenarioFromVectorRequest(const v1::CreateVect
                                                             const ConvertLimits& limits) {
   v1::CreateEnvRequest single;
   switch (request.scenario_case()) {
-    case v1::CreateVectorEnvRequest::kName: single.set_name(request.name()); break;
-    case v1::CreateVectorEnvRequest::kScenarioText: single.set_scenario_text(request.scenario_text()); break;
+    case v1::CreateVectorEnvRequest::kName:
+      single.set_name(request.name());
+      break;
+    case v1::CreateVectorEnvRequest::kScenarioText:
+      single.set_scenario_text(request.scenario_text());
+      break;
     case v1::CreateVectorEnvRequest::kScenarioMessage:
       *single.mutable_scenario_message() = request.scenario_message();
       break;
-    default: break;  // ScenarioFromRequest names the missing scenario
+    default:
+      break;  // ScenarioFromRequest names the missing scenario
   }
   return ScenarioFromRequest(single, limits);
 }
@@ -64,11 +74,15 @@ absl::StatusOr<env::VectorEnvOptions> VectorEnvOptionsFromProto(const v1::Create
   options.threads = static_cast<int>(threads);
   switch (request.autoreset_mode()) {
     case v1::AUTORESET_MODE_UNSPECIFIED:
-    case v1::AUTORESET_MODE_NEXT_STEP: options.autoreset_mode = env::AutoresetMode::kNextStep; break;
-    case v1::AUTORESET_MODE_SAME_STEP: options.autoreset_mode = env::AutoresetMode::kSameStep; break;
+    case v1::AUTORESET_MODE_NEXT_STEP:
+      options.autoreset_mode = env::AutoresetMode::kNextStep;
+      break;
+    case v1::AUTORESET_MODE_SAME_STEP:
+      options.autoreset_mode = env::AutoresetMode::kSameStep;
+      break;
     default:
-      return absl::InvalidArgumentError(absl::StrCat("autoreset_mode: ", static_cast<int>(request.autoreset_mode()),
-                                                     " is not an AutoresetMode"));
+      return absl::InvalidArgumentError(
+          absl::StrCat("autoreset_mode: ", static_cast<int>(request.autoreset_mode()), " is not an AutoresetMode"));
   }
   if (!request.predictor().empty()) {
     const std::vector<std::string>& kinds = PredictorKinds();
@@ -77,8 +91,8 @@ absl::StatusOr<env::VectorEnvOptions> VectorEnvOptionsFromProto(const v1::Create
                                               "' (available: ", absl::StrJoin(kinds, ", "), ")"));
     }
     if (request.prediction_horizon() < 1 || request.prediction_horizon() > static_cast<std::uint32_t>(kMaxHorizon)) {
-      return absl::InvalidArgumentError(absl::StrCat("prediction_horizon: ", request.prediction_horizon(),
-                                                     ", need 1..", kMaxHorizon, " with a predictor"));
+      return absl::InvalidArgumentError(absl::StrCat("prediction_horizon: ", request.prediction_horizon(), ", need 1..",
+                                                     kMaxHorizon, " with a predictor"));
     }
     options.predictor = request.predictor();
     options.prediction_horizon = static_cast<int>(request.prediction_horizon());
@@ -98,8 +112,8 @@ absl::Status ActionsFromTensor(const v1::Tensor& tensor, int num_envs, std::vect
         absl::StrCat("actions.dtype: ", DTypeName(tensor.dtype()), ", need DTYPE_FLOAT32 or DTYPE_FLOAT64"));
   }
   if (tensor.shape_size() != 2 || tensor.shape(0) != num_envs || tensor.shape(1) != env::kActionSize) {
-    return absl::InvalidArgumentError(absl::StrCat("actions.shape: [", absl::StrJoin(tensor.shape(), ", "),
-                                                   "], need [", num_envs, ", ", env::kActionSize, "]"));
+    return absl::InvalidArgumentError(absl::StrCat("actions.shape: [", absl::StrJoin(tensor.shape(), ", "), "], need [",
+                                                   num_envs, ", ", env::kActionSize, "]"));
   }
   const size_t count = static_cast<size_t>(num_envs) * env::kActionSize;
   const size_t width = tensor.dtype() == v1::DTYPE_FLOAT32 ? sizeof(float) : sizeof(double);

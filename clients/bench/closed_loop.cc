@@ -69,9 +69,9 @@ absl::StatusOr<RoundResult> RunRound(env::EnvInterface& env, int round, std::uin
     if (predictor != nullptr) {
       absl::StatusOr<Prediction> p = predictor->Observe(ToJoint(obs));
       if (!p.ok()) {
-        return absl::Status(p.status().code(), absl::StrCat("predictor '", std::string(predictor->Kind()),
-                                                            "' at round ", round, " step ", k, ": ",
-                                                            p.status().message()));
+        return absl::Status(p.status().code(),
+                            absl::StrCat("predictor '", std::string(predictor->Kind()), "' at round ", round, " step ",
+                                         k, ": ", p.status().message()));
       }
       p->step = k;
       out.record.predictions.push_back(*std::move(p));
@@ -79,8 +79,8 @@ absl::StatusOr<RoundResult> RunRound(env::EnvInterface& env, int round, std::uin
     }
     if (out.terminated || out.truncated) break;
     if (k >= options.max_steps) {
-      return absl::DeadlineExceededError(absl::StrCat("round ", round, " did not end within ", options.max_steps,
-                                                      " steps"));
+      return absl::DeadlineExceededError(
+          absl::StrCat("round ", round, " did not end within ", options.max_steps, " steps"));
     }
     absl::StatusOr<Vec2> action = policy.Act(spec, obs, prediction);
     if (!action.ok()) {

@@ -49,9 +49,9 @@ struct RoundResult {
   int round = 0;  // 0-based
   std::uint64_t seed = 0;
   std::string label;
-  std::vector<env::Observation> observations;  // knots 0..K
-  std::vector<Vec2> commands;                  // [k] = command applied in step k → k+1
-  std::vector<double> rewards;                 // [k] = reward of step k → k+1
+  std::vector<env::Observation> observations;                // knots 0..K
+  std::vector<Vec2> commands;                                // [k] = command applied in step k → k+1
+  std::vector<double> rewards;                               // [k] = reward of step k → k+1
   std::vector<std::vector<env::CollisionEvent>> collisions;  // [k] = events begun in step k → k+1
   bool terminated = false;
   bool truncated = false;

@@ -72,14 +72,15 @@ int RunDatasetMode(const std::string& data_dir, const std::string& predictors_ar
   for (size_t i = 0; i < scenes->size(); ++i) {
     const dataset::BenchmarkScene& expected = dataset::EthUcyBenchmark()[i];
     const dataset::SceneWindows& s = (*scenes)[i];
-    std::cout << absl::StrFormat("  %-6s %5d / %6d   expected %5d / %6d  %s\n", s.name, s.windows.size(),
-                                 s.num_samples(), expected.expected_windows, expected.expected_samples,
-                                 static_cast<int>(s.windows.size()) == expected.expected_windows &&
-                                         s.num_samples() == expected.expected_samples
-                                     ? "ok"
-                                     : "MISMATCH");
+    std::cout << absl::StrFormat(
+        "  %-6s %5d / %6d   expected %5d / %6d  %s\n", s.name, s.windows.size(), s.num_samples(),
+        expected.expected_windows, expected.expected_samples,
+        static_cast<int>(s.windows.size()) == expected.expected_windows && s.num_samples() == expected.expected_samples
+            ? "ok"
+            : "MISMATCH");
   }
-  if (max_windows > 0) std::cout << "  evaluating " << max_windows << " evenly spaced windows per scene (--max-windows)\n";
+  if (max_windows > 0)
+    std::cout << "  evaluating " << max_windows << " evenly spaced windows per scene (--max-windows)\n";
   std::cout << "Goal `track_end` is an oracle (the person's last position in the file, where they leave the "
                "scene), like the true goals the paper gave MemoNet; `heading` uses observed data only.\n";
 

@@ -30,9 +30,9 @@ absl::StatusOr<RunResult> RunOne(const std::string& source, const env::ScenarioS
                                  const ExperimentConfig& config,
                                  const std::function<void(const RunLabels&, const RoundResult&)>& on_round) {
   const auto start = std::chrono::steady_clock::now();
-  const RunPartsRequest request{source, &scenario, job.predictor,
-                                PredictorConfigFor(scenario, config.predictor_config), config.planner,
-                                config.horizon, config.human_noise};
+  const RunPartsRequest request{
+      source,         &scenario,      job.predictor,     PredictorConfigFor(scenario, config.predictor_config),
+      config.planner, config.horizon, config.human_noise};
   absl::StatusOr<RunParts> parts = config.make_parts ? config.make_parts(request) : LocalRunParts(request);
   if (!parts.ok()) return parts.status();
   env::EnvInterface& env = *parts->env;
@@ -45,9 +45,9 @@ absl::StatusOr<RunResult> RunOne(const std::string& source, const env::ScenarioS
   for (int r = 0; r < rounds; ++r) {
     absl::StatusOr<RoundResult> result = RunRound(env, r, RoundSeed(job.seed, r), parts->predictor.get(), policy);
     if (!result.ok()) {
-      return absl::Status(result.status().code(), absl::StrCat(run.labels.scenario, " / ", job.predictor, " / seed ",
-                                                               job.seed, " round ", r + 1, ": ",
-                                                               result.status().message()));
+      return absl::Status(result.status().code(),
+                          absl::StrCat(run.labels.scenario, " / ", job.predictor, " / seed ", job.seed, " round ",
+                                       r + 1, ": ", result.status().message()));
     }
     run.rounds.push_back(*std::move(result));
     on_round(run.labels, run.rounds.back());
@@ -105,11 +105,12 @@ absl::StatusOr<std::vector<RunResult>> RunExperiment(const ExperimentConfig& con
     bool known = p == "none";
     for (const std::string& k : PredictorKinds()) known |= p == k;
     if (!known) {
-      return absl::InvalidArgumentError(absl::StrCat("--predictors: unknown predictor '", p,
-                                                     "' (atom, game_static, cv, sf, none)"));
+      return absl::InvalidArgumentError(
+          absl::StrCat("--predictors: unknown predictor '", p, "' (atom, game_static, cv, sf, none)"));
     }
     if (p == "none" && PolicyNeedsPredictor(config.planner)) {
-      return absl::InvalidArgumentError("--predictors none: the planner plans on predictions; use --planner go_to_goal");
+      return absl::InvalidArgumentError(
+          "--predictors none: the planner plans on predictions; use --planner go_to_goal");
     }
   }
   std::vector<env::ScenarioSpec> scenarios;
@@ -123,8 +124,8 @@ absl::StatusOr<std::vector<RunResult>> RunExperiment(const ExperimentConfig& con
       return absl::InvalidArgumentError(
           absl::StrCat("--rounds ", config.rounds, ": scenario '", s->name, "' has only ", available, " rounds"));
     }
-    rounds_total += (config.rounds > 0 ? config.rounds : available) * config.seeds *
-                    static_cast<int>(config.predictors.size());
+    rounds_total +=
+        (config.rounds > 0 ? config.rounds : available) * config.seeds * static_cast<int>(config.predictors.size());
     scenarios.push_back(*std::move(s));
   }
   // A config error (unknown planner, bad priors) should surface before hours of running.
@@ -161,8 +162,7 @@ absl::StatusOr<std::vector<RunResult>> RunExperiment(const ExperimentConfig& con
   std::atomic<bool> failed{false};
   auto worker = [&] {
     for (size_t j; !failed && (j = next.fetch_add(1)) < jobs.size();) {
-      results[j] = RunOne(config.scenarios[jobs[j].scenario], scenarios[jobs[j].scenario], jobs[j], config,
-                          on_round);
+      results[j] = RunOne(config.scenarios[jobs[j].scenario], scenarios[jobs[j].scenario], jobs[j], config, on_round);
       if (!results[j].ok()) failed = true;
     }
   };

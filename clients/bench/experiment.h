@@ -55,14 +55,14 @@ struct ExperimentConfig {
   std::vector<std::string> scenarios;   // built-in names or .textproto paths
   std::vector<std::string> predictors;  // PredictorKinds() or "none"
   std::string planner = "sampling_mpc";
-  int seeds = 1;                 // runs per (scenario, predictor): seeds first_seed, first_seed+1, …
+  int seeds = 1;  // runs per (scenario, predictor): seeds first_seed, first_seed+1, …
   std::uint64_t first_seed = 0;
-  int rounds = 0;                // 0 = all of the scenario's rounds
-  int horizon = 10;              // predicted steps
-  int jobs = 1;                  // runs in parallel
+  int rounds = 0;                     // 0 = all of the scenario's rounds
+  int horizon = 10;                   // predicted steps
+  int jobs = 1;                       // runs in parallel
   std::optional<double> human_noise;  // σ (m) for every scripted human; unset: the scenario's own
-  PredictorConfig predictor_config;  // the scenario's belief priors are filled in per run
-  RunPartsFactory make_parts;        // null: LocalRunParts
+  PredictorConfig predictor_config;   // the scenario's belief priors are filled in per run
+  RunPartsFactory make_parts;         // null: LocalRunParts
 };
 
 struct RunResult {
@@ -73,8 +73,8 @@ struct RunResult {
 };
 
 // Called after every finished round (from any thread, serialised).
-using ProgressFn = std::function<void(const RunLabels& labels, const RoundResult& round, int rounds_done,
-                                      int rounds_total)>;
+using ProgressFn =
+    std::function<void(const RunLabels& labels, const RoundResult& round, int rounds_done, int rounds_total)>;
 
 // Loads the scenarios and validates the config (unknown names → InvalidArgument) before
 // anything runs.

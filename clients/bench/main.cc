@@ -3,7 +3,8 @@
 // pedestrians (ETH/UCY).
 //
 //   atom-bench --scenario exchange|corridor|doorway|all|PATH [--predictors atom,game_static,cv,sf]
-//              [--planner sampling_mpc|go_to_goal|mlp [--mlp-weights FILE]] [--seeds K] [--seed S] [--rounds N] [--jobs J]
+//              [--planner sampling_mpc|go_to_goal|mlp [--mlp-weights FILE]] [--seeds K] [--seed S] [--rounds N] [--jobs
+//              J]
 //              [--human-noise SIGMA]
 //              [--out DIR] [--no-plots] [--server ADDR [--auth-token-file F] [--tls-ca F]]
 //              [--render DIR [--render-rounds first,middle,last] [--render-width PX]]
@@ -15,8 +16,9 @@
 // DIR/summary.json (means and 95% CIs over seeds), DIR/episodes.jsonl (every step, every
 // prediction, θ̂), DIR/rounds.jsonl, and PNG plots (clients/bench/plots.py, matplotlib, run as
 // `/usr/bin/python3 SCRIPT STAGING_DIR` without a shell) — replacing the previous run's files as
-// one set, listed in DIR/manifest.json (the rule: clients/bench/output_dir.h). --server runs the same loop through atomd's services (the metrics are
-// byte-identical); --render draws the frames of chosen rounds (clients/bench/render_frames.h).
+// one set, listed in DIR/manifest.json (the rule: clients/bench/output_dir.h). --server runs the same loop through
+// atomd's services (the metrics are byte-identical); --render draws the frames of chosen rounds
+// (clients/bench/render_frames.h).
 // --human-noise σ puts position noise of σ m per axis on every scripted human's every step (the
 // scenario field noise_std; clients/bench/experiment.h), so each of the --seeds K is another
 // world and the summary's 95% intervals, and the claims read on them, are over K noisy worlds.
@@ -73,9 +75,9 @@ namespace {
 
 constexpr char kPython[] = "/usr/bin/python3";
 constexpr int kMaxSeeds = 10000;
-constexpr int kMaxRounds = 10000;         // the scenario's own count is checked by the run
+constexpr int kMaxRounds = 10000;  // the scenario's own count is checked by the run
 constexpr int kMaxWindows = 1000000;
-constexpr double kMaxPriorSpeed = 20.0;   // m/s
+constexpr double kMaxPriorSpeed = 20.0;     // m/s
 constexpr double kMaxPriorDistance = 20.0;  // m
 
 // A CLI11 check of a real-valued flag: a finite number in [low, high] ((low, high] if
@@ -86,7 +88,8 @@ CLI::Validator FiniteIn(double low, double high, bool low_open) {
   return CLI::Validator(
       [=](std::string& text) -> std::string {
         double v = 0.0;
-        if (!absl::SimpleAtod(text, &v) || !std::isfinite(v)) return absl::StrCat("'", text, "' is not a finite number");
+        if (!absl::SimpleAtod(text, &v) || !std::isfinite(v))
+          return absl::StrCat("'", text, "' is not a finite number");
         if (!((low_open ? v > low : v >= low) && v <= high)) {
           return absl::StrCat(text, " is not in ", low_open ? "(" : "[", low, ", ", high, "]");
         }
@@ -233,7 +236,7 @@ absl::Status RunPlotScript(const std::filesystem::path& script, const std::files
     if (errno != EINTR) return absl::InternalError(absl::StrCat("waiting for ", kPython, ": ", std::strerror(errno)));
   }
   if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return absl::OkStatus();
-  const std::string how = WIFEXITED(status) ? absl::StrCat("exited with status ", WEXITSTATUS(status))
+  const std::string how = WIFEXITED(status)     ? absl::StrCat("exited with status ", WEXITSTATUS(status))
                           : WIFSIGNALED(status) ? absl::StrCat("was killed by signal ", WTERMSIG(status), " (",
                                                                strsignal(WTERMSIG(status)), ")")
                                                 : std::string("ended abnormally");
@@ -301,7 +304,8 @@ int RunClosedLoop(const Args& args) {
         std::cerr << "atom-bench: " << spec.status().message() << "\n";
         return 2;
       }
-      if (absl::Status s = ParseRenderRounds(args.render_rounds, static_cast<int>(spec->rounds.size())).status(); !s.ok()) {
+      if (absl::Status s = ParseRenderRounds(args.render_rounds, static_cast<int>(spec->rounds.size())).status();
+          !s.ok()) {
         std::cerr << "atom-bench: " << s.message() << "\n";
         return 2;
       }
@@ -343,7 +347,8 @@ int RunClosedLoop(const Args& args) {
 
   Progress progress;
   absl::StatusOr<std::vector<RunResult>> runs = RunExperiment(
-      config, [&](const RunLabels& l, const RoundResult& r, int done, int total) { progress.Update(l, r, done, total); });
+      config,
+      [&](const RunLabels& l, const RoundResult& r, int done, int total) { progress.Update(l, r, done, total); });
   if (!runs.ok()) {
     std::cerr << "atom-bench: " << runs.status().message() << "\n";
     return runs.status().code() == absl::StatusCode::kInvalidArgument ? 2 : 1;
@@ -365,16 +370,16 @@ int RunClosedLoop(const Args& args) {
   std::cout << "Per round (seed " << args.seed << "):\n"
             << table << "(* = goal not reached: time to goal is the round's duration)\n"
             << "\nComparison (mean ± 95% CI over " << args.seeds << " seed" << (args.seeds == 1 ? "" : "s") << noise
-            << "):"
-            << ComparisonTable(summary) << "\nClaims of the paper:\n"
+            << "):" << ComparisonTable(summary) << "\nClaims of the paper:\n"
             << ClaimsReport(summary);
 
   // The data files and the plots go into the staging folder, then into --out as one set.
   OutputDir& out = **out_dir;
   const std::set<std::string> data_files = {"metrics.csv", "summary.json", "episodes.jsonl", "rounds.jsonl"};
-  for (const auto& [file, contents] :
-       {std::pair<std::string, std::string>{"metrics.csv", csv}, {"summary.json", summary.dump(2) + "\n"},
-        {"episodes.jsonl", episodes}, {"rounds.jsonl", rounds_jsonl}}) {
+  for (const auto& [file, contents] : {std::pair<std::string, std::string>{"metrics.csv", csv},
+                                       {"summary.json", summary.dump(2) + "\n"},
+                                       {"episodes.jsonl", episodes},
+                                       {"rounds.jsonl", rounds_jsonl}}) {
     if (absl::Status s = out.Write(file, contents); !s.ok()) {
       std::cerr << "atom-bench: " << s.message() << "\n";
       return 1;
@@ -397,8 +402,9 @@ int RunClosedLoop(const Args& args) {
     return 1;
   }
   std::cout << "\nwrote " << (out.dir() / "metrics.csv").string() << ", summary.json, episodes.jsonl, rounds.jsonl"
-            << (committed->size() > data_files.size() ? absl::StrCat(" and ", committed->size() - data_files.size(), " plots")
-                                                      : std::string())
+            << (committed->size() > data_files.size()
+                    ? absl::StrCat(" and ", committed->size() - data_files.size(), " plots")
+                    : std::string())
             << " (listed in " << (out.dir() / OutputDir::kManifest).string() << ")\n";
   if (!args.render.empty()) {
     if (int render_rc = RenderFrames(args, *runs, render_scenarios); render_rc != 0) rc = render_rc;
@@ -445,22 +451,29 @@ int Main(int argc, char** argv) {
       ->check(FiniteIn(0.0, atom::bench::kMaxHumanNoise, /*low_open=*/false));
   app.add_option("--rounds", args.rounds, "rounds per run from round 1 (default: all)")
       ->check(CLI::Range(0, atom::bench::kMaxRounds));
-  app.add_option("--jobs", args.jobs, "runs (or dataset windows) in parallel")->check(CLI::Range(1, 64))->capture_default_str();
+  app.add_option("--jobs", args.jobs, "runs (or dataset windows) in parallel")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
   app.add_option("--out", args.out, "output directory")->capture_default_str();
-  app.add_option("--dynamics", args.dynamics, "the game's dynamics (atom, game_static): single_integrator, "
-                 "double_integrator, unicycle")->capture_default_str();
+  app.add_option("--dynamics", args.dynamics,
+                 "the game's dynamics (atom, game_static): single_integrator, "
+                 "double_integrator, unicycle")
+      ->capture_default_str();
   app.add_option("--nash", args.nash, "the game's equilibrium (atom, game_static): open_loop, feedback")
       ->capture_default_str();
   app.add_flag("!--no-plots", args.plots, "do not draw the PNG plots");
   app.add_option("--plot-script", args.plot_script, "the plotting script")->capture_default_str();
   app.add_option("--dataset", args.dataset, "evaluate predictors on an ETH/UCY folder instead of the closed loop");
-  app.add_option("--goals", args.goals, "--dataset: goal sources for atom/sf: heading, track_end")->capture_default_str();
+  app.add_option("--goals", args.goals, "--dataset: goal sources for atom/sf: heading, track_end")
+      ->capture_default_str();
   app.add_option("--max-windows", args.max_windows, "--dataset: evenly spaced windows per scene (0: all)")
       ->check(CLI::Range(0, atom::bench::kMaxWindows));
   app.add_option("--prior-vmax", args.prior.v_max, "--dataset: AToM prior speed limit of a pedestrian (m/s)")
-      ->check(FiniteIn(0.0, atom::bench::kMaxPriorSpeed, /*low_open=*/true))->capture_default_str();
+      ->check(FiniteIn(0.0, atom::bench::kMaxPriorSpeed, /*low_open=*/true))
+      ->capture_default_str();
   app.add_option("--prior-distance", args.prior.preferred_distance, "--dataset: AToM prior preferred distance (m)")
-      ->check(FiniteIn(0.0, atom::bench::kMaxPriorDistance, /*low_open=*/false))->capture_default_str();
+      ->check(FiniteIn(0.0, atom::bench::kMaxPriorDistance, /*low_open=*/false))
+      ->capture_default_str();
   app.add_option("--server", args.server, "run the closed loop through atomd at host:port (env, predictor, planner)");
   app.add_option("--auth-token-file", args.auth_token_file, "--server: file holding the bearer token")
       ->check(CLI::ExistingFile);
@@ -469,7 +482,8 @@ int Main(int argc, char** argv) {
   app.add_option("--render-rounds", args.render_rounds, "--render: first, middle, last, all or 1-based round numbers")
       ->capture_default_str();
   app.add_option("--render-width", args.render_width, "--render: frame width in pixels")
-      ->check(CLI::Range(16, atom::env::kMaxRenderSide))->capture_default_str();
+      ->check(CLI::Range(16, atom::env::kMaxRenderSide))
+      ->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -492,10 +506,9 @@ int Main(int argc, char** argv) {
       return 2;
     }
     const bool predictors_given = app.count("--predictors") > 0;
-    return atom::bench::CheckStdout(atom::bench::RunDatasetMode(args.dataset,
-                                                                predictors_given ? args.predictors : "cv,sf,atom",
-                                                                args.goals, args.max_windows, args.jobs, args.prior,
-                                                                args.out, args.command));
+    return atom::bench::CheckStdout(
+        atom::bench::RunDatasetMode(args.dataset, predictors_given ? args.predictors : "cv,sf,atom", args.goals,
+                                    args.max_windows, args.jobs, args.prior, args.out, args.command));
   }
   return atom::bench::CheckStdout(atom::bench::RunClosedLoop(args));
 }

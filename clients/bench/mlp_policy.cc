@@ -60,9 +60,12 @@ constexpr int kMaxLayers = 16;
 
 double Activate(MlpLayer::Activation a, double x) {
   switch (a) {
-    case MlpLayer::Activation::kTanh: return std::tanh(x);
-    case MlpLayer::Activation::kRelu: return x > 0.0 ? x : 0.0;
-    case MlpLayer::Activation::kNone: break;
+    case MlpLayer::Activation::kTanh:
+      return std::tanh(x);
+    case MlpLayer::Activation::kRelu:
+      return x > 0.0 ? x : 0.0;
+    case MlpLayer::Activation::kNone:
+      break;
   }
   return x;
 }
@@ -93,8 +96,8 @@ absl::StatusOr<MlpWeights> ParseMlpWeights(std::string_view json_text) {
   if (absl::Status s = ReadInt(doc, "base_observation_size", 1, 1 << 20, &w.base_observation_size); !s.ok()) return s;
   if (absl::Status s = ReadInt(doc, "input_size", 1, 1 << 20, &w.input_size); !s.ok()) return s;
   if (w.input_size < w.base_observation_size || (w.predictor.empty() && w.input_size != w.base_observation_size)) {
-    return Bad("input_size", absl::StrCat(w.input_size, " does not fit base_observation_size ",
-                                          w.base_observation_size, " and predictor '", w.predictor, "'"));
+    return Bad("input_size", absl::StrCat(w.input_size, " does not fit base_observation_size ", w.base_observation_size,
+                                          " and predictor '", w.predictor, "'"));
   }
   if (!doc.contains("obs_mean")) return Bad("obs_mean", "missing");
   if (absl::Status s = ReadVector(doc["obs_mean"], "obs_mean", w.input_size, &w.obs_mean); !s.ok()) return s;
@@ -200,12 +203,12 @@ absl::StatusOr<Vec2> MlpForward(const MlpWeights& weights, absl::Span<const floa
 void MlpPolicy::BeginRound(const env::EnvSpec& spec, const env::Observation& first) {
   mismatch_ = absl::OkStatus();
   if (!weights_.scenario.empty() && weights_.scenario != spec.scenario) {
-    mismatch_ = absl::FailedPreconditionError(absl::StrCat("mlp: the weights were trained on scenario '",
-                                                           weights_.scenario, "', not '", spec.scenario, "'"));
-  } else if (spec.observation_size != weights_.base_observation_size) {
     mismatch_ = absl::FailedPreconditionError(
-        absl::StrCat("mlp: the env's observation has ", spec.observation_size, " values, the weights expect ",
-                     weights_.base_observation_size));
+        absl::StrCat("mlp: the weights were trained on scenario '", weights_.scenario, "', not '", spec.scenario, "'"));
+  } else if (spec.observation_size != weights_.base_observation_size) {
+    mismatch_ =
+        absl::FailedPreconditionError(absl::StrCat("mlp: the env's observation has ", spec.observation_size,
+                                                   " values, the weights expect ", weights_.base_observation_size));
   }
 }
 
@@ -219,24 +222,22 @@ absl::Status MlpPolicy::AssembleInput(const env::EnvSpec& spec, const env::Obser
   const int horizon = weights_.prediction_horizon;
   if (horizon == 0) return absl::OkStatus();
   if (prediction == nullptr) {
-    return absl::FailedPreconditionError(absl::StrCat("mlp: the policy was trained with '", weights_.predictor,
-                                                      "' predictions over ", horizon,
-                                                      " knots: run it with that predictor (--predictors ",
-                                                      weights_.predictor, ")"));
+    return absl::FailedPreconditionError(
+        absl::StrCat("mlp: the policy was trained with '", weights_.predictor, "' predictions over ", horizon,
+                     " knots: run it with that predictor (--predictors ", weights_.predictor, ")"));
   }
   const int agents = static_cast<int>(spec.agents.size());
   if (static_cast<int>(prediction->trajectories.size()) != agents) {
-    return absl::FailedPreconditionError(absl::StrCat("mlp: the prediction has ", prediction->trajectories.size(),
-                                                      " agents, the env ", agents));
+    return absl::FailedPreconditionError(
+        absl::StrCat("mlp: the prediction has ", prediction->trajectories.size(), " agents, the env ", agents));
   }
   for (int h = 0; h < agents; ++h) {
     if (h == spec.robot) continue;
     const Path2& path = prediction->trajectories[h];
     if (static_cast<int>(path.size()) < horizon + 1) {
-      return absl::FailedPreconditionError(absl::StrCat("mlp: the prediction covers ",
-                                                        static_cast<int>(path.size()) - 1,
-                                                        " knots, the policy was trained on ", horizon,
-                                                        " (set --horizon ", horizon, ")"));
+      return absl::FailedPreconditionError(
+          absl::StrCat("mlp: the prediction covers ", static_cast<int>(path.size()) - 1,
+                       " knots, the policy was trained on ", horizon, " (set --horizon ", horizon, ")"));
     }
     for (int k = 1; k <= horizon; ++k) {
       input->push_back(static_cast<float>(path[k].x()));

@@ -35,9 +35,8 @@ std::string MetricsCsvRow(const RunLabels& labels, const RoundResult& r) {
                       ",", m.steps, ",", ValidOrEmpty(m.human_error, m.human_error.ade), ",",
                       ValidOrEmpty(m.human_error, m.human_error.fde), ",",
                       ModelsBelief(labels.predictor) ? ValidOrEmpty(m.belief_error, m.belief_error.ade) : std::string(),
-                      ",", Fixed6(m.detour), ",",
-                      Fixed6(m.min_distance_any), ",", absl::StrFormat("%.3f", m.time_to_goal.seconds), ",",
-                      m.collisions, "\n");
+                      ",", Fixed6(m.detour), ",", Fixed6(m.min_distance_any), ",",
+                      absl::StrFormat("%.3f", m.time_to_goal.seconds), ",", m.collisions, "\n");
 }
 
 std::string EpisodeJsonLines(const RunLabels& labels, const env::EnvSpec& spec, const RoundResult& r) {

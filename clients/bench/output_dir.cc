@@ -115,7 +115,8 @@ absl::StatusOr<std::unique_ptr<OutputDir>> OutputDir::Open(const fs::path& dir, 
     const std::string why = Errno();
     ::close(fd);
     if (busy) {
-      return absl::FailedPreconditionError(absl::StrCat(flag, ": another atom-bench is writing into this folder (it holds ",
+      return absl::FailedPreconditionError(absl::StrCat(flag,
+                                                        ": another atom-bench is writing into this folder (it holds ",
                                                         lock_path.string(), "); wait for it or choose another --out"));
     }
     return absl::InvalidArgumentError(absl::StrCat(flag, ": cannot lock ", lock_path.string(), ": ", why));
@@ -126,8 +127,8 @@ absl::StatusOr<std::unique_ptr<OutputDir>> OutputDir::Open(const fs::path& dir, 
   out->staging_ = dir / absl::StrCat(kStagingPrefix, ::getpid());
   fs::create_directory(out->staging_, ec);
   if (ec) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(flag, ": cannot write into the folder (creating ", out->staging_.string(), ": ", ec.message(), ")"));
+    return absl::InvalidArgumentError(absl::StrCat(flag, ": cannot write into the folder (creating ",
+                                                   out->staging_.string(), ": ", ec.message(), ")"));
   }
   return out;
 }
@@ -148,7 +149,8 @@ void OutputDir::RemoveLeftovers() {
     if (absl::StartsWith(name, kStagingPrefix)) {
       // With the lock held, no live atom-bench writes into this folder: every staging folder is
       // an interrupted run's (whatever process now has its pid).
-      if (ParsePid(std::string_view(name).substr(std::strlen(kStagingPrefix))).has_value()) stale.push_back(entry.path());
+      if (ParsePid(std::string_view(name).substr(std::strlen(kStagingPrefix))).has_value())
+        stale.push_back(entry.path());
       continue;
     }
     // NAME.tmp.PID: written by a version without staging folders, or by another writer that
@@ -182,11 +184,13 @@ absl::StatusOr<std::vector<std::string>> OutputDir::Commit(const std::set<std::s
     if (!IsPlainOutputName(name) || !entry.is_regular_file(ec)) continue;
     if (only != nullptr && only->count(name) == 0) continue;
     files[name] = entry.file_size(ec);
-    if (ec) return absl::InternalError(absl::StrCat(where, ": cannot stat ", entry.path().string(), ": ", ec.message()));
+    if (ec)
+      return absl::InternalError(absl::StrCat(where, ": cannot stat ", entry.path().string(), ": ", ec.message()));
   }
   if (ec) return absl::InternalError(absl::StrCat(where, ": cannot list ", staging_.string(), ": ", ec.message()));
   for (const auto& [name, bytes] : files) {
-    if (absl::Status s = Sync(staging_ / name); !s.ok()) return absl::Status(s.code(), absl::StrCat(where, ": ", s.message()));
+    if (absl::Status s = Sync(staging_ / name); !s.ok())
+      return absl::Status(s.code(), absl::StrCat(where, ": ", s.message()));
   }
 
   nlohmann::json sets = ReadSets(dir_ / kManifest);
@@ -197,8 +201,8 @@ absl::StatusOr<std::vector<std::string>> OutputDir::Commit(const std::set<std::s
   for (const auto& [name, bytes] : files) {
     fs::rename(staging_ / name, dir_ / name, ec);
     if (ec) {
-      return absl::InternalError(absl::StrCat(where, ": cannot move ", name, " in (", ec.message(), "); the folder has no ",
-                                              kManifest, " and holds no complete run"));
+      return absl::InternalError(absl::StrCat(where, ": cannot move ", name, " in (", ec.message(),
+                                              "); the folder has no ", kManifest, " and holds no complete run"));
     }
   }
   if (previous.contains("files") && previous["files"].is_object()) {
@@ -214,11 +218,13 @@ absl::StatusOr<std::vector<std::string>> OutputDir::Commit(const std::set<std::s
   sets[mode_] = {{"command", command_}, {"files", std::move(listed)}};
   const nlohmann::json manifest = {{"tool", "atom-bench"}, {"sets", std::move(sets)}};
   const fs::path staged_manifest = staging_ / kManifest;
-  if (absl::Status s = WriteWholeFile(staged_manifest, manifest.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
+  if (absl::Status s = WriteWholeFile(staged_manifest,
+                                      manifest.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
       !s.ok()) {
     return absl::Status(s.code(), absl::StrCat(where, ": ", s.message()));
   }
-  if (absl::Status s = Sync(staged_manifest); !s.ok()) return absl::Status(s.code(), absl::StrCat(where, ": ", s.message()));
+  if (absl::Status s = Sync(staged_manifest); !s.ok())
+    return absl::Status(s.code(), absl::StrCat(where, ": ", s.message()));
   fs::rename(staged_manifest, dir_ / kManifest, ec);
   if (ec) return absl::InternalError(absl::StrCat(where, ": cannot move ", kManifest, " in: ", ec.message()));
   if (absl::Status s = Sync(dir_); !s.ok()) return absl::Status(s.code(), absl::StrCat(where, ": ", s.message()));

@@ -8,8 +8,8 @@ namespace atom::bench {
 absl::StatusOr<Vec2> PlannerPolicy::Act(const env::EnvSpec& spec, const env::Observation& observation,
                                         const Prediction* prediction) {
   if (prediction == nullptr) {
-    return absl::FailedPreconditionError(absl::StrCat("planner '", std::string(planner_->Kind()),
-                                                      "' plans on predictions: choose a predictor"));
+    return absl::FailedPreconditionError(
+        absl::StrCat("planner '", std::string(planner_->Kind()), "' plans on predictions: choose a predictor"));
   }
   const env::AgentObservation& robot = observation.agents[spec.robot];
   if (absl::Status s = FillPlanningProblem(scene_, *prediction, spec.robot, {robot.position, robot.velocity},

@@ -17,7 +17,8 @@ namespace atom::bench {
 // Planner; the robot's own entry of the prediction (the human-predicted robot) is ignored.
 class PlannerPolicy : public RobotPolicy {
  public:
-  PlannerPolicy(std::unique_ptr<Planner> planner, SceneSpec scene) : planner_(std::move(planner)), scene_(std::move(scene)) {}
+  PlannerPolicy(std::unique_ptr<Planner> planner, SceneSpec scene)
+      : planner_(std::move(planner)), scene_(std::move(scene)) {}
   std::string_view Name() const override { return planner_->Kind(); }
   absl::StatusOr<Vec2> Act(const env::EnvSpec& spec, const env::Observation& observation,
                            const Prediction* prediction) override;

@@ -25,8 +25,7 @@ bool IsScripted(v1::HumanBehavior::ModelCase model) {
 
 // A built-in scenario goes by name (the server embeds the same files); a path is sent inline; a
 // noisy one as a message with the noise set.
-absl::StatusOr<v1::CreateEnvRequest> CreateEnvRequestFor(const std::string& source,
-                                                         std::optional<double> human_noise) {
+absl::StatusOr<v1::CreateEnvRequest> CreateEnvRequestFor(const std::string& source, std::optional<double> human_noise) {
   v1::CreateEnvRequest request;
   request.set_client_label(kClientLabel);
   const absl::StatusOr<std::string_view> builtin = env::BuiltinScenarioText(source);
@@ -89,10 +88,9 @@ void SetScriptedHumanNoise(v1::Scenario& scenario, double sigma) {
         if (a.name() == entry.agent()) agent = &a;
       }
       const bool has_default = agent != nullptr && agent->has_default_behavior();
-      const v1::HumanBehavior::ModelCase model =
-          entry.model_case() != v1::HumanBehavior::MODEL_NOT_SET || !has_default
-              ? entry.model_case()
-              : agent->default_behavior().model_case();
+      const v1::HumanBehavior::ModelCase model = entry.model_case() != v1::HumanBehavior::MODEL_NOT_SET || !has_default
+                                                     ? entry.model_case()
+                                                     : agent->default_behavior().model_case();
       if (IsScripted(model)) {
         entry.set_noise_std(sigma);
       } else if (!entry.has_noise_std() && has_default && agent->default_behavior().has_noise_std()) {

@@ -32,8 +32,9 @@ absl::StatusOr<std::filesystem::path> AssembleGif(const std::string& tool, const
                               ShellQuote("split[a][b];[a]palettegen[p];[b][p]paletteuse"), ShellQuote(tmp));
   } else {
     // A fixed palette without dithering: the default quantiser takes ~0.5 s per frame here.
-    command = absl::StrFormat("%s -delay %d -loop 0 %s/frame_*.png +dither -colors 128 %s", tool,
-                              std::max(1, static_cast<int>(100 * dt)), ShellQuote(frames_dir.string()), ShellQuote(tmp));
+    command =
+        absl::StrFormat("%s -delay %d -loop 0 %s/frame_*.png +dither -colors 128 %s", tool,
+                        std::max(1, static_cast<int>(100 * dt)), ShellQuote(frames_dir.string()), ShellQuote(tmp));
   }
   if (std::system(command.c_str()) != 0) return absl::InternalError(absl::StrCat("GIF assembly failed: ", command));
   std::error_code error;
@@ -60,8 +61,8 @@ absl::StatusOr<std::vector<int>> ParseRenderRounds(const std::string& selection,
     } else if (absl::SimpleAtoi(item, &one_based) && one_based >= 1 && one_based <= num_rounds) {
       rounds.push_back(one_based - 1);
     } else {
-      return absl::InvalidArgumentError(absl::StrCat("--render-rounds: '", item,
-                                                     "' is not first, middle, last, all or a round in 1..", num_rounds));
+      return absl::InvalidArgumentError(
+          absl::StrCat("--render-rounds: '", item, "' is not first, middle, last, all or a round in 1..", num_rounds));
     }
   }
   if (rounds.empty()) return absl::InvalidArgumentError("--render-rounds: no round given");
@@ -91,7 +92,8 @@ absl::StatusOr<std::vector<RenderedRound>> RenderRun(const RunResult& run, const
     out.frames_dir = run_dir / absl::StrFormat("round%02d", round.round + 1);
     std::error_code error;
     std::filesystem::create_directories(out.frames_dir, error);
-    if (error) return absl::InternalError(absl::StrCat("cannot create ", out.frames_dir.string(), ": ", error.message()));
+    if (error)
+      return absl::InternalError(absl::StrCat("cannot create ", out.frames_dir.string(), ": ", error.message()));
 
     const RoundRecord& record = round.record;
     for (size_t k = 0; k < round.observations.size(); ++k) {

@@ -218,18 +218,18 @@ std::string ComparisonTable(const nlohmann::json& summary) {
     return s;
   };
   for (const auto& [scenario, predictors] : summary["scenarios"].items()) {
-    absl::StrAppend(&out, "\n", scenario, "\n",
-                    absl::StrFormat("  %-12s %-12s %-12s %-12s %-16s %-12s %-12s %-12s %s\n", "predictor", "ADE [m]",
-                                    "FDE [m]", "belief ADE", "ADE r1-3→last3", "detour [m]", "min dist", "TTG [s]",
-                                    "collisions"));
+    absl::StrAppend(
+        &out, "\n", scenario, "\n",
+        absl::StrFormat("  %-12s %-12s %-12s %-12s %-16s %-12s %-12s %-12s %s\n", "predictor", "ADE [m]", "FDE [m]",
+                        "belief ADE", "ADE r1-3→last3", "detour [m]", "min dist", "TTG [s]", "collisions"));
     for (const auto& [predictor, p] : predictors.items()) {
       const std::string trend = std::isfinite(Value(p, "ade_first3"))
                                     ? absl::StrFormat("%.3f→%.3f", Value(p, "ade_first3"), Value(p, "ade_last3"))
                                     : "-";
-      absl::StrAppend(&out, absl::StrFormat("  %-12s %-12s %-12s %-12s %-16s %-12s %-12s %-12s %s\n", predictor,
-                                            cell(p, "ade", 3), cell(p, "fde", 3), cell(p, "belief_ade", 3), trend,
-                                            cell(p, "detour", 3), cell(p, "min_dist", 3), cell(p, "time_to_goal", 1),
-                                            cell(p, "collisions", 1)));
+      absl::StrAppend(
+          &out, absl::StrFormat("  %-12s %-12s %-12s %-12s %-16s %-12s %-12s %-12s %s\n", predictor, cell(p, "ade", 3),
+                                cell(p, "fde", 3), cell(p, "belief_ade", 3), trend, cell(p, "detour", 3),
+                                cell(p, "min_dist", 3), cell(p, "time_to_goal", 1), cell(p, "collisions", 1)));
     }
   }
   return out;
@@ -258,9 +258,9 @@ std::string ClaimsReport(const nlohmann::json& summary) {
       const nlohmann::json& m = r["min_dist"];
       worst = std::min(worst, (m.contains("min") ? m["min"] : m["mean"]).get<double>());
     }
-    absl::StrAppend(&out, absl::StrFormat("%-9s AToM min distance >= 0.5 m in every round%s (worst %.3f): %s\n",
-                                          scenario, Seeds(sc["atom"]) > 1 ? " and seed" : "", worst,
-                                          verdict(worst >= 0.5)));
+    absl::StrAppend(&out,
+                    absl::StrFormat("%-9s AToM min distance >= 0.5 m in every round%s (worst %.3f): %s\n", scenario,
+                                    Seeds(sc["atom"]) > 1 ? " and seed" : "", worst, verdict(worst >= 0.5)));
   }
   if (s.contains("doorway")) {
     const nlohmann::json& sc = s["doorway"];
@@ -268,13 +268,16 @@ std::string ClaimsReport(const nlohmann::json& summary) {
       std::string ttg, collided;
       for (const nlohmann::json& r : p["rounds"]) {
         absl::StrAppend(&ttg, ttg.empty() ? "" : " ", absl::StrFormat("%.0f", r["time_to_goal"]["mean"].get<double>()));
-        if (r["collisions"]["mean"].get<double>() > 0) absl::StrAppend(&collided, collided.empty() ? "" : ",", r["round"].get<int>());
+        if (r["collisions"]["mean"].get<double>() > 0)
+          absl::StrAppend(&collided, collided.empty() ? "" : ",", r["round"].get<int>());
       }
       const double collisions = Value(p, "collisions");
       const int seeds = Seeds(p);
-      absl::StrAppend(&out, absl::StrFormat("doorway   %-11s collisions %g%s (rounds: %s); time to goal per round [s]%s: "
-                                            "%s\n", predictor, collisions, seeds > 1 ? " per run" : "",
-                                            collided.empty() ? "none" : collided, seeds > 1 ? ", mean" : "", ttg));
+      absl::StrAppend(&out,
+                      absl::StrFormat("doorway   %-11s collisions %g%s (rounds: %s); time to goal per round [s]%s: "
+                                      "%s\n",
+                                      predictor, collisions, seeds > 1 ? " per run" : "",
+                                      collided.empty() ? "none" : collided, seeds > 1 ? ", mean" : "", ttg));
       if (predictor == "atom") {
         absl::StrAppend(&out, absl::StrFormat("doorway   no collision with AToM%s: %s\n",
                                               seeds > 1 ? absl::StrCat(" in any of ", seeds, " seeds") : "",

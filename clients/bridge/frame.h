@@ -18,8 +18,8 @@ struct TrackedAgent {
 };
 
 struct SourceFrame {
-  double time = 0.0;  // seconds, strictly increasing over a source
-  int line = 0;       // 1-based line of the source where the frame starts (for messages)
+  double time = 0.0;                 // seconds, strictly increasing over a source
+  int line = 0;                      // 1-based line of the source where the frame starts (for messages)
   std::vector<TrackedAgent> agents;  // an id at most once
 };
 

@@ -98,10 +98,10 @@ struct Args {
 
 // Upper bounds of the numeric flags: far beyond any real use, and small enough that the
 // deadline and pacing arithmetic (absl::Duration, steady_clock's int64 nanoseconds) stays exact.
-constexpr double kMaxTimeoutS = 86400.0;   // --timeout: one day per call
-constexpr double kMaxDtS = 3600.0;         // --dt: one frame an hour
-constexpr double kMaxRadiusM = 100.0;      // --radius
-constexpr double kMaxRealtimeGapS = 1e9;   // --realtime: a later t is paced as if it were this
+constexpr double kMaxTimeoutS = 86400.0;  // --timeout: one day per call
+constexpr double kMaxDtS = 3600.0;        // --dt: one frame an hour
+constexpr double kMaxRadiusM = 100.0;     // --radius
+constexpr double kMaxRealtimeGapS = 1e9;  // --realtime: a later t is paced as if it were this
 
 // A flag error: the message on stderr, exit status 2.
 int BadFlag(const std::string& message) {
@@ -116,7 +116,8 @@ CLI::Validator FiniteIn(double low, double high) {
   return CLI::Validator(
       [low, high](std::string& text) -> std::string {
         double v = 0.0;
-        if (!absl::SimpleAtod(text, &v) || !std::isfinite(v)) return absl::StrCat("'", text, "' is not a finite number");
+        if (!absl::SimpleAtod(text, &v) || !std::isfinite(v))
+          return absl::StrCat("'", text, "' is not a finite number");
         if (!(v > low && v <= high)) return absl::StrCat(text, " is not in (", low, ", ", high, "]");
         return std::string();
       },
@@ -207,8 +208,9 @@ struct Setup {
 
 // Phase 1, the command line into `args`. Each phase returns nullopt to go on, or the exit status.
 std::optional<int> ParseCommandLine(int argc, char** argv, Args* args) {
-  CLI::App app{"atom-bridge: feeds observed trajectories (ETH/UCY or CSV files, or a live tracker's JSON lines "
-               "on stdin) into atomd's PredictorService and writes the predictions as JSON lines"};
+  CLI::App app{
+      "atom-bridge: feeds observed trajectories (ETH/UCY or CSV files, or a live tracker's JSON lines "
+      "on stdin) into atomd's PredictorService and writes the predictions as JSON lines"};
   app.add_option("--input", args->input, "trajectory file, or - for JSON lines on stdin")->capture_default_str();
   app.add_option("--format", args->format,
                  "auto (by name: - or .jsonl/.ndjson/.json → jsonl, .csv → csv, else sgan), sgan (ETH/UCY "
@@ -226,17 +228,25 @@ std::optional<int> ParseCommandLine(int argc, char** argv, Args* args) {
   app.add_option("--goal", args->goals, "goal of an agent, ID:X,Y (repeatable)");
   app.add_flag("--oracle-goals", args->oracle_goals,
                "files only: every agent's goal is its last position in the file (--goal overrides)");
-  app.add_option("--horizon", args->horizon, "predicted steps")->capture_default_str()->check(CLI::Range(1, kMaxHorizon));
+  app.add_option("--horizon", args->horizon, "predicted steps")
+      ->capture_default_str()
+      ->check(CLI::Range(1, kMaxHorizon));
   app.add_option("--dt", args->dt,
                  "seconds between frames = per predicted step (default: 0.4 for sgan, whose frame ids are 10 per "
                  "step; the median frame step of a csv file; required for jsonl)")
       ->check(FiniteIn(0.0, kMaxDtS));
-  app.add_option("--radius", args->radius, "agent radius (m)")->capture_default_str()->check(FiniteIn(0.0, kMaxRadiusM));
+  app.add_option("--radius", args->radius, "agent radius (m)")
+      ->capture_default_str()
+      ->check(FiniteIn(0.0, kMaxRadiusM));
   app.add_flag("--realtime", args->realtime, "release the frames at the data's rate (by their t)");
   app.add_option("--max-steps", args->max_steps, "stop after N frames (0: all)")
-      ->capture_default_str()->check(Int64() & CLI::NonNegativeNumber);
-  app.add_option("--timeout", args->timeout_s, "deadline of each call to the server (s); a slower answer counts as a server failure (reconnect, retry)")
-      ->capture_default_str()->check(FiniteIn(0.0, kMaxTimeoutS));
+      ->capture_default_str()
+      ->check(Int64() & CLI::NonNegativeNumber);
+  app.add_option(
+         "--timeout", args->timeout_s,
+         "deadline of each call to the server (s); a slower answer counts as a server failure (reconnect, retry)")
+      ->capture_default_str()
+      ->check(FiniteIn(0.0, kMaxTimeoutS));
   app.add_option("--auth-token-file", args->auth_token_file, "file holding the bearer token atomd requires");
   app.add_flag("--tls", args->tls, "TLS with the system's root certificates");
   app.add_option("--tls-ca", args->tls_ca, "PEM CA file to verify the server with (implies --tls)");
@@ -254,8 +264,8 @@ std::optional<int> ParseCommandLine(int argc, char** argv, Args* args) {
 std::optional<int> CheckFlags(const Args& args, Setup* setup) {
   const std::vector<std::string>& kinds = PredictorKinds();
   if (std::find(kinds.begin(), kinds.end(), args.predictor) == kinds.end()) {
-    return BadFlag(absl::StrCat("--predictor '", args.predictor, "': unknown kind (available: ",
-                                absl::StrJoin(kinds, ", "), ")"));
+    return BadFlag(
+        absl::StrCat("--predictor '", args.predictor, "': unknown kind (available: ", absl::StrJoin(kinds, ", "), ")"));
   }
   const std::optional<SourceFormat> format = ResolveFormat(args.format, args.input);
   if (!format.has_value()) {
@@ -284,7 +294,8 @@ std::optional<int> CheckFlags(const Args& args, Setup* setup) {
     Vec2 goal;
     std::string error;
     if (!ParseGoal(spec, &id, &goal, &error)) return BadFlag(error);
-    if (!setup->given_goals.emplace(id, goal).second) return BadFlag(absl::StrCat("--goal: agent ", id, " given twice"));
+    if (!setup->given_goals.emplace(id, goal).second)
+      return BadFlag(absl::StrCat("--goal: agent ", id, " given twice"));
     if (!args.humans.empty() && id != args.robot &&
         std::find(args.humans.begin(), args.humans.end(), id) == args.humans.end()) {
       return BadFlag(absl::StrCat("--goal ", spec, ": agent ", id, " is not in --humans/--robot"));

@@ -32,11 +32,11 @@
 namespace atom::bridge {
 
 struct SelectionSpec {
-  std::vector<std::int64_t> humans;     // empty: every agent of each frame
+  std::vector<std::int64_t> humans;  // empty: every agent of each frame
   std::optional<std::int64_t> robot;
-  std::map<std::int64_t, Vec2> goals;   // --goal, merged over --oracle-goals
-  double heading_distance = 10.0;       // m
-  double standing_speed = 0.1;          // m/s
+  std::map<std::int64_t, Vec2> goals;  // --goal, merged over --oracle-goals
+  double heading_distance = 10.0;      // m
+  double standing_speed = 0.1;         // m/s
 };
 
 struct BuiltObservation {
@@ -57,7 +57,7 @@ class ObservationBuilder {
   Vec2 Velocity(const TrackedAgent& agent, double time) const;
 
   SelectionSpec spec_;
-  std::vector<std::int64_t> fixed_ids_;  // sorted humans ∪ robot (with --humans)
+  std::vector<std::int64_t> fixed_ids_;              // sorted humans ∪ robot (with --humans)
   std::unordered_map<std::int64_t, Vec2> previous_;  // positions in the previous frame
   std::unordered_map<std::int64_t, Vec2> current_;
   std::optional<double> previous_time_;

@@ -54,8 +54,9 @@ absl::Status ReconnectingPredictor::Open(const std::vector<std::int64_t>& ids, c
   scene.radii.assign(kinds.size(), spec_.radius);
   scene.dt = spec_.dt;
   scene.horizon = spec_.horizon;
-  absl::StatusOr<std::unique_ptr<client::RemotePredictor>> predictor = client::RemotePredictor::Create(
-      connection_, spec_.kind, scene, spec_.config, {.stream = true, .close_on_destroy = true, .client_label = "atom-bridge"});
+  absl::StatusOr<std::unique_ptr<client::RemotePredictor>> predictor =
+      client::RemotePredictor::Create(connection_, spec_.kind, scene, spec_.config,
+                                      {.stream = true, .close_on_destroy = true, .client_label = "atom-bridge"});
   if (!predictor.ok()) return predictor.status();
   predictor_ = *std::move(predictor);
   session_ids_ = ids;

@@ -4,11 +4,11 @@
 //  - A session is opened for an agent set (ids + kinds + goals) on the first observation and
 //    reopened whenever the set changes (observation_builder.h).
 //  - Transient failures — UNAVAILABLE, DEADLINE_EXCEEDED, CANCELLED, ABORTED and NOT_FOUND (the
-//    server lost the session: it restarted or reaped it as idle) — drop the connection and the session, wait, and retry the
-//    SAME observation on a new connection and a new session: backoff 0.1 s, doubling, capped at
-//    5 s, reset after a success; retried forever (stop the bridge to give up). The new session
-//    starts from scratch: AToM's UKF θ̂ is back at its prior. The caller keeps the later
-//    observations buffered and sends them in order afterwards, so none is lost.
+//    server lost the session: it restarted or reaped it as idle) — drop the connection and the session, wait, and retry
+//    the SAME observation on a new connection and a new session: backoff 0.1 s, doubling, capped at 5 s, reset after a
+//    success; retried forever (stop the bridge to give up). The new session starts from scratch: AToM's UKF θ̂ is back
+//    at its prior. The caller keeps the later observations buffered and sends them in order afterwards, so none is
+//    lost.
 //  - A fresh Connection (channel) per attempt, so gRPC's own reconnect backoff (up to minutes)
 //    never delays the retry.
 //  - Other errors are returned: UNAUTHENTICATED, PERMISSION_DENIED and UNIMPLEMENTED are fatal
@@ -44,7 +44,7 @@ struct SessionSpec {
 
 // What happened during one Observe besides the prediction.
 struct ObserveInfo {
-  int session = 0;         // 1-based number of the session that answered (increases on reopen)
+  int session = 0;  // 1-based number of the session that answered (increases on reopen)
   bool new_session = false;
   bool reconnected = false;  // a transient failure happened and was recovered from
   int failed_attempts = 0;

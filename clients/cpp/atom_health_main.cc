@@ -32,7 +32,8 @@ CLI::Validator TimeoutSeconds() {
   return CLI::Validator(
       [](std::string& text) -> std::string {
         double v = 0.0;
-        if (!absl::SimpleAtod(text, &v) || !std::isfinite(v)) return absl::StrCat("'", text, "' is not a finite number");
+        if (!absl::SimpleAtod(text, &v) || !std::isfinite(v))
+          return absl::StrCat("'", text, "' is not a finite number");
         if (!(v > 0.0 && v <= kMaxTimeoutS)) return absl::StrCat(text, " is not in (0, ", kMaxTimeoutS, "] seconds");
         return std::string();
       },
@@ -47,7 +48,8 @@ int Main(int argc, char** argv) {
   CLI::App app{"atom-health: check an atomd (or any gRPC server) through grpc.health.v1.Health/Check"};
   app.add_option("--address", options.address, "host:port of the server")->capture_default_str();
   app.add_option("--service", service, "service name to check (empty: the whole server)");
-  app.add_option("--timeout", timeout_s, "seconds to wait for the answer")->capture_default_str()
+  app.add_option("--timeout", timeout_s, "seconds to wait for the answer")
+      ->capture_default_str()
       ->check(TimeoutSeconds());
   app.add_flag("--tls", options.tls, "connect with TLS");
   app.add_option("--ca", ca, "PEM file of the CA that signed the server's certificate (TLS)");

@@ -10,7 +10,9 @@ void ToProto(const Vec2& v, v1::Vec2* out) {
   out->set_x(v.x());
   out->set_y(v.y());
 }
-AgentKind KindFromProto(v1::AgentKind kind) { return kind == v1::AGENT_KIND_ROBOT ? AgentKind::kRobot : AgentKind::kHuman; }
+AgentKind KindFromProto(v1::AgentKind kind) {
+  return kind == v1::AGENT_KIND_ROBOT ? AgentKind::kRobot : AgentKind::kHuman;
+}
 v1::AgentKind KindToProto(AgentKind kind) {
   return kind == AgentKind::kRobot ? v1::AGENT_KIND_ROBOT : v1::AGENT_KIND_HUMAN;
 }
@@ -176,9 +178,15 @@ void PredictorConfigToProto(const PredictorConfig& config, v1::PredictorConfig* 
   const AtomPredictorParams& a = config.atom;
   v1::AtomConfig* atom = proto->mutable_atom();
   switch (a.dynamics) {
-    case DynamicsKind::kSingleIntegrator: atom->set_dynamics(v1::DYNAMICS_SINGLE_INTEGRATOR); break;
-    case DynamicsKind::kDoubleIntegrator: atom->set_dynamics(v1::DYNAMICS_DOUBLE_INTEGRATOR); break;
-    case DynamicsKind::kUnicycle: atom->set_dynamics(v1::DYNAMICS_UNICYCLE); break;
+    case DynamicsKind::kSingleIntegrator:
+      atom->set_dynamics(v1::DYNAMICS_SINGLE_INTEGRATOR);
+      break;
+    case DynamicsKind::kDoubleIntegrator:
+      atom->set_dynamics(v1::DYNAMICS_DOUBLE_INTEGRATOR);
+      break;
+    case DynamicsKind::kUnicycle:
+      atom->set_dynamics(v1::DYNAMICS_UNICYCLE);
+      break;
   }
   v1::GameCostConfig* costs = atom->mutable_costs();
   costs->mutable_weights()->set_goal(a.costs.weights.goal);
@@ -266,8 +274,8 @@ absl::Status PredictionFromProto(const v1::Prediction& proto, int step, const Sc
   }
   const int l = proto.theta_mean_size();
   if (proto.theta_cov_size() != l * l) {
-    return absl::InternalError(absl::StrCat("prediction: theta_cov has ", proto.theta_cov_size(),
-                                            " entries for a theta of size ", l));
+    return absl::InternalError(
+        absl::StrCat("prediction: theta_cov has ", proto.theta_cov_size(), " entries for a theta of size ", l));
   }
   out->theta_mean.resize(l);
   for (int k = 0; k < l; ++k) out->theta_mean[k] = proto.theta_mean(k);

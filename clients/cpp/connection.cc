@@ -38,8 +38,8 @@ absl::StatusOr<std::shared_ptr<Connection>> Connection::Create(const ClientOptio
   args.SetMaxSendMessageSize(options.max_message_bytes);
   if (!options.tls_server_name.empty()) args.SetSslTargetNameOverride(options.tls_server_name);
   std::shared_ptr<grpc::Channel> channel = grpc::CreateCustomChannel(options.address, credentials, args);
-  if (channel == nullptr) return absl::InvalidArgumentError(absl::StrCat("client: cannot create a channel to '",
-                                                                         options.address, "'"));
+  if (channel == nullptr)
+    return absl::InvalidArgumentError(absl::StrCat("client: cannot create a channel to '", options.address, "'"));
   return std::shared_ptr<Connection>(new Connection(options, std::move(channel)));
 }
 
@@ -72,8 +72,8 @@ absl::Status Connection::ToStatus(const grpc::Status& status, std::string_view m
 absl::Status Connection::WaitForConnected(absl::Duration timeout) const {
   const auto deadline = std::chrono::system_clock::now() + absl::ToChronoNanoseconds(timeout);
   if (channel_->WaitForConnected(deadline)) return absl::OkStatus();
-  return absl::UnavailableError(absl::StrCat("server ", options_.address, " not reachable within ",
-                                             absl::FormatDuration(timeout)));
+  return absl::UnavailableError(
+      absl::StrCat("server ", options_.address, " not reachable within ", absl::FormatDuration(timeout)));
 }
 
 }  // namespace atom::client

@@ -14,9 +14,7 @@
 namespace atom::client {
 namespace {
 
-bool Retryable(const absl::Status& status) {
-  return absl::IsUnavailable(status) || absl::IsDeadlineExceeded(status);
-}
+bool Retryable(const absl::Status& status) { return absl::IsUnavailable(status) || absl::IsDeadlineExceeded(status); }
 
 // Runs `call` until it succeeds, fails for good, or `retries` repeats are used up.
 template <typename Call>
@@ -155,8 +153,7 @@ SceneSpec RemoteEnv::MakeScene(int horizon) const {
   return scene;
 }
 
-absl::StatusOr<env::ResetResult> RemoteEnv::Reset(std::optional<std::uint64_t> seed,
-                                                  const env::ResetOptions& options) {
+absl::StatusOr<env::ResetResult> RemoteEnv::Reset(std::optional<std::uint64_t> seed, const env::ResetOptions& options) {
   v1::ResetRequest request;
   request.set_env_id(env_id_);
   if (seed.has_value()) request.set_seed(*seed);
@@ -186,7 +183,8 @@ absl::StatusOr<env::StepResult> RemoteEnv::Step(const Vec2& velocity) {
   if (!status.ok()) return status;
   step_ = step_response_.step();
   ObservationFromProto(step_response_.observation(), &observation_);
-  StepInfoFromProto(step_response_.info(), [this](const std::string& name) { return Intern(name); }, &step_info_);
+  StepInfoFromProto(
+      step_response_.info(), [this](const std::string& name) { return Intern(name); }, &step_info_);
   return env::StepResult{&observation_, step_response_.reward(), step_response_.terminated(),
                          step_response_.truncated(), &step_info_};
 }

@@ -78,8 +78,7 @@ class RemoteEnv final : public env::EnvInterface {
 
   const env::EnvSpec& Spec() const override { return spec_; }
   SceneSpec MakeScene(int horizon) const override;
-  absl::StatusOr<env::ResetResult> Reset(std::optional<std::uint64_t> seed,
-                                         const env::ResetOptions& options) override;
+  absl::StatusOr<env::ResetResult> Reset(std::optional<std::uint64_t> seed, const env::ResetOptions& options) override;
   absl::StatusOr<env::StepResult> Step(const Vec2& velocity) override;
 
   const std::string& env_id() const { return env_id_; }

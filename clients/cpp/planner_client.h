@@ -50,7 +50,9 @@ class RemotePlanner final : public Planner {
       : client_(std::move(connection)), choice_(std::move(choice)) {}
 
   std::string_view Kind() const override { return "sampling_mpc"; }
-  absl::StatusOr<atom::Plan> PlanStep(const PlanningProblem& problem) override { return client_.Plan(problem, choice_); }
+  absl::StatusOr<atom::Plan> PlanStep(const PlanningProblem& problem) override {
+    return client_.Plan(problem, choice_);
+  }
 
  private:
   PlannerClient client_;

@@ -60,8 +60,7 @@ absl::StatusOr<std::unique_ptr<RemotePredictor>> RemotePredictor::Create(std::sh
 
 absl::StatusOr<std::unique_ptr<RemotePredictor>> RemotePredictor::CreateFromProto(
     std::shared_ptr<Connection> connection, std::string_view kind, const SceneSpec& scene,
-    const v1::PredictorConfig& config,
-                                                                         const RemotePredictorOptions& options) {
+    const v1::PredictorConfig& config, const RemotePredictorOptions& options) {
   std::unique_ptr<RemotePredictor> predictor(new RemotePredictor(std::move(connection), options));
   v1::CreateSessionRequest request;
   request.set_predictor(std::string(kind));
@@ -92,13 +91,13 @@ absl::Status RemotePredictor::Close() {
 absl::StatusOr<Prediction> RemotePredictor::Observe(const JointObservation& obs) {
   JointObservationToProto(obs, request_.mutable_observation());
   request_.set_begin_round(begin_round_);
-  const absl::Status status = stream_ != nullptr ? stream_->RoundTrip(request_, &response_)
-                                                 : client_.Observe(request_, &response_);
+  const absl::Status status =
+      stream_ != nullptr ? stream_->RoundTrip(request_, &response_) : client_.Observe(request_, &response_);
   if (!status.ok()) return status;  // a pending BeginRound stays pending
   begin_round_ = false;
   Prediction prediction;
-  if (absl::Status s = PredictionFromProto(response_.prediction(), static_cast<int>(response_.step()), scene_,
-                                           &prediction);
+  if (absl::Status s =
+          PredictionFromProto(response_.prediction(), static_cast<int>(response_.step()), scene_, &prediction);
       !s.ok()) {
     return s;
   }

@@ -42,8 +42,8 @@ class PredictorClient {
 };
 
 struct RemotePredictorOptions {
-  bool stream = true;            // Observe over ObserveStream (else unary calls)
-  bool close_on_destroy = true;  // CloseSession in the destructor (errors ignored)
+  bool stream = true;             // Observe over ObserveStream (else unary calls)
+  bool close_on_destroy = true;   // CloseSession in the destructor (errors ignored)
   std::string client_label = "";  // shown in the server's logs
 };
 
@@ -56,9 +56,9 @@ class RemotePredictor final : public Predictor {
                                                                  const RemotePredictorOptions& options = {});
   // A config message as given (absent fields = the server library's defaults).
   static absl::StatusOr<std::unique_ptr<RemotePredictor>> CreateFromProto(std::shared_ptr<Connection> connection,
-                                                                 std::string_view kind, const SceneSpec& scene,
-                                                                 const v1::PredictorConfig& config,
-                                                                 const RemotePredictorOptions& options = {});
+                                                                          std::string_view kind, const SceneSpec& scene,
+                                                                          const v1::PredictorConfig& config,
+                                                                          const RemotePredictorOptions& options = {});
   ~RemotePredictor() override;
   RemotePredictor(const RemotePredictor&) = delete;
   RemotePredictor& operator=(const RemotePredictor&) = delete;

@@ -27,10 +27,9 @@ absl::Status FromTensor(const v1::Tensor& t, std::string_view field, std::int64_
                                   : (t.shape_size() == 2 && t.shape(0) == rows && t.shape(1) == cols);
   const std::int64_t count = cols == 0 ? rows : rows * cols;
   if (t.dtype() != DTypeOf<T>() || !shape_ok || t.data().size() != static_cast<size_t>(count) * sizeof(T)) {
-    return absl::InvalidArgumentError(absl::StrCat("VectorBatch.", std::string(field), ": dtype ",
-                                                   static_cast<int>(t.dtype()), ", ", t.shape_size(), " dims, ", t.data().size(),
-                                                   " bytes do not match ", count, " elements of dtype ",
-                                                   static_cast<int>(DTypeOf<T>())));
+    return absl::InvalidArgumentError(absl::StrCat(
+        "VectorBatch.", std::string(field), ": dtype ", static_cast<int>(t.dtype()), ", ", t.shape_size(), " dims, ",
+        t.data().size(), " bytes do not match ", count, " elements of dtype ", static_cast<int>(DTypeOf<T>())));
   }
   out->resize(static_cast<size_t>(count));
   std::memcpy(out->data(), t.data().data(), t.data().size());
@@ -43,25 +42,24 @@ absl::Status VectorBatchFromProto(const v1::VectorBatch& p, int observation_size
   const std::int64_t n = p.num_envs(), d = observation_size;
   out->num_envs = static_cast<int>(n);
   out->observation_size = observation_size;
-  for (absl::Status s : {FromTensor(p.observations(), "observations", n, d, &out->observations),
-                         FromTensor(p.rewards(), "rewards", n, 0, &out->rewards),
-                         FromTensor(p.terminated(), "terminated", n, 0, &out->terminated),
-                         FromTensor(p.truncated(), "truncated", n, 0, &out->truncated),
-                         FromTensor(p.round(), "round", n, 0, &out->round),
-                         FromTensor(p.step(), "step", n, 0, &out->step),
-                         FromTensor(p.collisions(), "collisions", n, 0, &out->collisions),
-                         FromTensor(p.reached_goal(), "reached_goal", n, 0, &out->reached_goal),
-                         FromTensor(p.autoreset(), "autoreset", n, 0, &out->autoreset)}) {
+  for (absl::Status s :
+       {FromTensor(p.observations(), "observations", n, d, &out->observations),
+        FromTensor(p.rewards(), "rewards", n, 0, &out->rewards),
+        FromTensor(p.terminated(), "terminated", n, 0, &out->terminated),
+        FromTensor(p.truncated(), "truncated", n, 0, &out->truncated),
+        FromTensor(p.round(), "round", n, 0, &out->round), FromTensor(p.step(), "step", n, 0, &out->step),
+        FromTensor(p.collisions(), "collisions", n, 0, &out->collisions),
+        FromTensor(p.reached_goal(), "reached_goal", n, 0, &out->reached_goal),
+        FromTensor(p.autoreset(), "autoreset", n, 0, &out->autoreset)}) {
     if (!s.ok()) return s;
   }
   if (p.has_final_valid()) {
-    for (absl::Status s :
-         {FromTensor(p.final_valid(), "final_valid", n, 0, &out->final_valid),
-          FromTensor(p.final_observations(), "final_observations", n, d, &out->final_observations),
-          FromTensor(p.final_round(), "final_round", n, 0, &out->final_round),
-          FromTensor(p.final_step(), "final_step", n, 0, &out->final_step),
-          FromTensor(p.final_collisions(), "final_collisions", n, 0, &out->final_collisions),
-          FromTensor(p.final_reached_goal(), "final_reached_goal", n, 0, &out->final_reached_goal)}) {
+    for (absl::Status s : {FromTensor(p.final_valid(), "final_valid", n, 0, &out->final_valid),
+                           FromTensor(p.final_observations(), "final_observations", n, d, &out->final_observations),
+                           FromTensor(p.final_round(), "final_round", n, 0, &out->final_round),
+                           FromTensor(p.final_step(), "final_step", n, 0, &out->final_step),
+                           FromTensor(p.final_collisions(), "final_collisions", n, 0, &out->final_collisions),
+                           FromTensor(p.final_reached_goal(), "final_reached_goal", n, 0, &out->final_reached_goal)}) {
       if (!s.ok()) return s;
     }
   }

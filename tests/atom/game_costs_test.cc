@@ -137,9 +137,13 @@ TEST_P(CostDerivatives, StateGradientAndHessianMatchFiniteDifferences) {
         Q_fd.col(j) = (gp - gm) / (2 * kH);
       }
       EXPECT_LT((q - q_fd).cwiseAbs().maxCoeff(), 1e-5 * std::max(1.0, q.cwiseAbs().maxCoeff()))
-          << "player " << i << "\n" << q.transpose() << "\n" << q_fd.transpose();
+          << "player " << i << "\n"
+          << q.transpose() << "\n"
+          << q_fd.transpose();
       EXPECT_LT((Q - Q_fd).cwiseAbs().maxCoeff(), 1e-4 * std::max(1.0, Q.cwiseAbs().maxCoeff()))
-          << "player " << i << "\n" << Q << "\n\n" << Q_fd;
+          << "player " << i << "\n"
+          << Q << "\n\n"
+          << Q_fd;
     }
   }
 }
@@ -195,17 +199,16 @@ TEST_P(CostDerivatives, GaussNewtonHessiansArePositiveSemidefinite) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Variants, CostDerivatives,
-    ::testing::Values(CostCase{DynamicsKind::kSingleIntegrator, GoalCostShape::kDistance, 0.1},
-                      CostCase{DynamicsKind::kDoubleIntegrator, GoalCostShape::kQuadratic, 0.1},
-                      CostCase{DynamicsKind::kDoubleIntegrator, GoalCostShape::kDistance, 0.0},
-                      CostCase{DynamicsKind::kUnicycle, GoalCostShape::kQuadratic, 0.2}),
-    [](const auto& info) {
-      return std::string(DynamicsKindName(info.param.dynamics)) +
-             (info.param.goal == GoalCostShape::kQuadratic ? "_quadratic" : "_distance") +
-             (info.param.smoothing > 0 ? "_smooth" : "_hinge");
-    });
+INSTANTIATE_TEST_SUITE_P(Variants, CostDerivatives,
+                         ::testing::Values(CostCase{DynamicsKind::kSingleIntegrator, GoalCostShape::kDistance, 0.1},
+                                           CostCase{DynamicsKind::kDoubleIntegrator, GoalCostShape::kQuadratic, 0.1},
+                                           CostCase{DynamicsKind::kDoubleIntegrator, GoalCostShape::kDistance, 0.0},
+                                           CostCase{DynamicsKind::kUnicycle, GoalCostShape::kQuadratic, 0.2}),
+                         [](const auto& info) {
+                           return std::string(DynamicsKindName(info.param.dynamics)) +
+                                  (info.param.goal == GoalCostShape::kQuadratic ? "_quadratic" : "_distance") +
+                                  (info.param.smoothing > 0 ? "_smooth" : "_hinge");
+                         });
 
 // The smoothed hinge is exactly ilqgames' ½s² (plus a constant) beyond δ/2 and zero before −δ/2.
 TEST(SmoothedHinge, MatchesTheOneSidedQuadraticAwayFromTheThreshold) {
@@ -226,9 +229,9 @@ TEST(SmoothedHinge, MatchesTheOneSidedQuadraticAwayFromTheThreshold) {
     costs.AddStateDerivatives(0, 1, x, theta, nullptr, q);
     return q[0];  // ∂/∂p_0x = w·h'(d − r) (pushes p_0 away from p_1)
   };
-  EXPECT_NEAR(prox_gradient(1.5), 600.0 * 0.5, 1e-9);       // s = 0.5 ≥ δ/2: exact ½s² gradient
-  EXPECT_DOUBLE_EQ(prox_gradient(2.11), 0.0);               // s = −0.11 < −δ/2: inactive
-  EXPECT_GT(prox_gradient(2.05), 0.0);                      // inside the blend: already active
+  EXPECT_NEAR(prox_gradient(1.5), 600.0 * 0.5, 1e-9);  // s = 0.5 ≥ δ/2: exact ½s² gradient
+  EXPECT_DOUBLE_EQ(prox_gradient(2.11), 0.0);          // s = −0.11 < −δ/2: inactive
+  EXPECT_GT(prox_gradient(2.05), 0.0);                 // inside the blend: already active
   EXPECT_LT(prox_gradient(2.05), 600.0 * 0.05);
 }
 

@@ -44,8 +44,7 @@ TEST(GeometryTest, SignedDistanceGradientMatchesFiniteDifference) {
     for (int i = 0; i < 2; ++i) {
       Vec2 e = Vec2::Zero();
       e[i] = h;
-      fd[i] = (SignedDistanceToPolygon(box, p + e).distance - SignedDistanceToPolygon(box, p - e).distance) /
-              (2 * h);
+      fd[i] = (SignedDistanceToPolygon(box, p + e).distance - SignedDistanceToPolygon(box, p - e).distance) / (2 * h);
     }
     EXPECT_TRUE(fd.isApprox(d.gradient, 1e-6)) << p.transpose();
   }
@@ -54,7 +53,7 @@ TEST(GeometryTest, SignedDistanceGradientMatchesFiniteDifference) {
 TEST(GeometryTest, SweptClearanceDetectsCrossingAWall) {
   ObstacleMap map;
   map.polygons.push_back(Rectangle(2, 0, 3, 1.75));
-  EXPECT_LE(SweptClearance(map, Vec2(1.5, 1.0), Vec2(3.5, 1.0)), 0.0);  // straight through the block
+  EXPECT_LE(SweptClearance(map, Vec2(1.5, 1.0), Vec2(3.5, 1.0)), 0.0);            // straight through the block
   EXPECT_NEAR(SweptClearance(map, Vec2(1.5, 2.5), Vec2(3.5, 2.5)), 0.75, 1e-12);  // through the door
   EXPECT_TRUE(std::isinf(SweptClearance(ObstacleMap{}, Vec2(0, 0), Vec2(1, 1))));
 }

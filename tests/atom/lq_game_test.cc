@@ -57,7 +57,8 @@ Rollout Simulate(const LqGame& g, const LqStrategy& s, const Eigen::VectorXd& x0
     out.x.col(k + 1) = g.A[k] * out.x.col(k) + g.B[k] * out.u.col(k);
     for (int i = 0; i < 2; ++i) {
       const Eigen::VectorXd& xn = out.x.col(k + 1);
-      out.cost[i] += 0.5 * (xn.dot(g.Q[i][k] * xn) + 2 * g.q[i][k].dot(xn) + out.u.col(k).dot(g.R[i][k] * out.u.col(k)));
+      out.cost[i] +=
+          0.5 * (xn.dot(g.Q[i][k] * xn) + 2 * g.q[i][k].dot(xn) + out.u.col(k).dot(g.R[i][k] * out.u.col(k)));
     }
   }
   return out;
@@ -96,7 +97,8 @@ TEST_P(FeedbackNashGolden, GainsOffsetsTrajectoryAndCostsMatchIlqgames) {
   if (c.contains("stationary_P1_lyapunov")) {  // the long-horizon gains approach the stationary ones
     const double gap = c["max_abs_diff_P_k0_vs_lyapunov"].get<double>();
     EXPECT_LT((s.P[0].topRows(m1) - ToMatrix(c["stationary_P1_lyapunov"])).cwiseAbs().maxCoeff(), 2 * gap + 1e-9);
-    EXPECT_LT((s.P[0].bottomRows(g.m[1]) - ToMatrix(c["stationary_P2_lyapunov"])).cwiseAbs().maxCoeff(), 2 * gap + 1e-9);
+    EXPECT_LT((s.P[0].bottomRows(g.m[1]) - ToMatrix(c["stationary_P2_lyapunov"])).cwiseAbs().maxCoeff(),
+              2 * gap + 1e-9);
   }
 }
 

@@ -107,8 +107,7 @@ TEST(MetricsTest, RoundMetricsRejectsInconsistentRecords) {
   EXPECT_EQ(ComputeRoundMetrics(rec, {}).status().code(), absl::StatusCode::kInvalidArgument);
   rec.kinds = {AgentKind::kHuman, AgentKind::kRobot};
   EXPECT_TRUE(ComputeRoundMetrics(rec, {}).ok());
-  EXPECT_EQ(ComputeRoundMetrics(rec, MetricsParams{0.0, 0.3, 0.5}).status().code(),
-            absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(ComputeRoundMetrics(rec, MetricsParams{0.0, 0.3, 0.5}).status().code(), absl::StatusCode::kInvalidArgument);
 }
 
 }  // namespace

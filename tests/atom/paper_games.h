@@ -25,7 +25,10 @@ struct PaperGame {
 
 inline std::vector<PaperGame> PaperGames() {
   std::vector<PaperGame> games;
-  games.push_back({"exchange", {{Vec2(0, 6), Vec2(0.8, 0)}, {Vec2(10, 5.8), Vec2(-1, 0)}}, {Vec2(10, 6), Vec2(0, 5.8)}, {},
+  games.push_back({"exchange",
+                   {{Vec2(0, 6), Vec2(0.8, 0)}, {Vec2(10, 5.8), Vec2(-1, 0)}},
+                   {Vec2(10, 6), Vec2(0, 5.8)},
+                   {},
                    {0.8, 2.0, 0.8, 2.0}});
   ObstacleMap corridor;
   corridor.polygons = {Rectangle(0, -1, 1, 9), Rectangle(3, -1, 4, 9)};
@@ -36,7 +39,10 @@ inline std::vector<PaperGame> PaperGames() {
                    {0.8, 2.0, 0.8, 2.0, 0.8, 2.0}});
   ObstacleMap door;
   door.polygons = {Rectangle(2, 3.25, 3, 5), Rectangle(2, 0, 3, 1.75)};
-  games.push_back({"doorway", {{Vec2(0, 4), Vec2(0, 0)}, {Vec2(0, 1), Vec2(0, 0)}}, {Vec2(5, 4), Vec2(5, 1)}, door,
+  games.push_back({"doorway",
+                   {{Vec2(0, 4), Vec2(0, 0)}, {Vec2(0, 1), Vec2(0, 0)}},
+                   {Vec2(5, 4), Vec2(5, 1)},
+                   door,
                    {0.7, 0.8, 0.4, 2.0}});
   return games;
 }

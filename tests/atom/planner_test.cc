@@ -983,7 +983,8 @@ TEST(SamplingMpcPlannerTest, GoalProgressFollowsTheRouteThroughTheDoor) {
   auto planner = MakePlanner(routed);
   const Plan plan = MustPlan(*planner, problem);
   const ShortestPathField route(problem.obstacles, problem.goal, problem.robot_radius + routed.wall_margin);
-  EXPECT_LT(route.At(plan.trajectory[1]).distance, route.At(problem.robot.position).distance) << "progress along the route";
+  EXPECT_LT(route.At(plan.trajectory[1]).distance, route.At(problem.robot.position).distance)
+      << "progress along the route";
   EXPECT_GT(plan.velocity.y(), 0.0) << "heads up towards the door";
   SamplingMpcParams straight = routed;
   straight.route_around_obstacles = false;

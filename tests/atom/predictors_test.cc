@@ -96,8 +96,8 @@ TEST(PredictorRegistry, AdaptsThetaIsWhetherObservationsMoveIt) {
     const Eigen::VectorXd before = (*p)->Observe(At(0.0))->theta_mean;
     Eigen::VectorXd after;
     for (int k = 1; k <= 3; ++k) after = (*p)->Observe(At(k))->theta_mean;
-    EXPECT_EQ((after - before).norm() > 1e-6, e.adapts_theta) << e.kind << ": θ " << before.transpose() << " → "
-                                                              << after.transpose();
+    EXPECT_EQ((after - before).norm() > 1e-6, e.adapts_theta)
+        << e.kind << ": θ " << before.transpose() << " → " << after.transpose();
   }
 }
 

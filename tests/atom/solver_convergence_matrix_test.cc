@@ -43,7 +43,8 @@ Outcome Exception(const std::string& name) {
   // Double integrator, feedback Nash, Gauss–Newton Hessians, walled corridor: a limit cycle
   // (steps of 0.7–1.4 mm between larger ones, a period of 5–10 iterations) at every trust-region
   // scale the sawtooth visits; the exact-Hessian variants of both converge (193 and 697 iterations).
-  if (name == "corridor_project_double_feedback_gauss_newton" || name == "corridor_authors_double_feedback_gauss_newton") {
+  if (name == "corridor_project_double_feedback_gauss_newton" ||
+      name == "corridor_authors_double_feedback_gauss_newton") {
     return Outcome::kLimitCycle;
   }
   // Exact Hessians, open-loop: converged to a stationary point at which one player gains 1.4e-3
@@ -63,7 +64,8 @@ std::vector<Case> AllCases() {
     for (bool authors : {false, true}) {
       for (DynamicsKind d : {DynamicsKind::kSingleIntegrator, DynamicsKind::kDoubleIntegrator}) {
         for (NashKind nash : {NashKind::kOpenLoop, NashKind::kFeedback}) {
-          for (HessianMode h : {HessianMode::kGaussNewton, HessianMode::kExact}) cases.push_back({game, authors, d, nash, h});
+          for (HessianMode h : {HessianMode::kGaussNewton, HessianMode::kExact})
+            cases.push_back({game, authors, d, nash, h});
         }
       }
     }

@@ -33,7 +33,8 @@ TEST(AtomClientErrorsTest, AnUnreachableServerIsUnavailableAndNamesTheAddress) {
   ASSERT_TRUE(connection.ok());
   const absl::Status status = client::EnvClient(*connection).ListScenarios().status();
   EXPECT_EQ(status.code(), absl::StatusCode::kUnavailable);
-  EXPECT_TRUE(absl::StrContains(status.message(), "EnvService/ListScenarios: server " + options.address + " unavailable"))
+  EXPECT_TRUE(
+      absl::StrContains(status.message(), "EnvService/ListScenarios: server " + options.address + " unavailable"))
       << status;
   auto env = client::RemoteEnv::Create(*connection, "exchange");
   EXPECT_EQ(env.status().code(), absl::StatusCode::kUnavailable);

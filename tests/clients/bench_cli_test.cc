@@ -199,8 +199,9 @@ open(os.path.join(here, "plot_started"), "w").close()
 while os.getppid() == parent:
     time.sleep(0.05)
 )");
-  std::vector<std::string> args = {ATOM_BENCH_PATH, "--scenario", "exchange", "--predictors", "cv", "--rounds", "2",
-                                   "--out", out.string(), "--plot-script", plot_slow};
+  std::vector<std::string> args = {ATOM_BENCH_PATH, "--scenario", "exchange", "--predictors", "cv",
+                                   "--rounds",      "2",          "--out",    out.string(),   "--plot-script",
+                                   plot_slow};
   testing::Child child = Spawn(args, dir_ / "stderr2", {.stdout_path = dir_ / "stdout2"});
   ASSERT_GT(child.pid, 0);
   close(child.stdout_fd);

@@ -157,8 +157,7 @@ TEST(HumanNoise, TheClaimsAreReadOnTheIntervals) {
   const std::string apart = ClaimsReport(Summary(0.22, 0.01, 0.32, 0.01, 10, 0.7));
   EXPECT_TRUE(absl::StrContains(apart, "AToM mean ADE 0.220±0.010 < sf 0.320±0.010: holds (95% intervals apart)"))
       << apart;
-  EXPECT_TRUE(
-      absl::StrContains(apart, "last 3 rounds 0.300±0.010 < first 3 0.400±0.010: holds (95% intervals apart)"))
+  EXPECT_TRUE(absl::StrContains(apart, "last 3 rounds 0.300±0.010 < first 3 0.400±0.010: holds (95% intervals apart)"))
       << apart;
   EXPECT_TRUE(absl::StrContains(apart, "in every round and seed (worst 0.700): holds")) << apart;
   const std::string overlap = ClaimsReport(Summary(0.22, 0.03, 0.25, 0.03, 10, 0.7));

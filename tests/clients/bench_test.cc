@@ -110,7 +110,8 @@ TEST(Experiment, BadConfigurationsFailBeforeRunning) {
 
 // The paper's claims (issue "What must be shown"), as measured by `./run demo`.
 TEST(PaperClaims, HoldInTheClosedLoop) {
-  const nlohmann::json s = Summarize(RunExperiment(AllPredictors(env::BuiltinScenarioNames()), {}).value())["scenarios"];
+  const nlohmann::json s =
+      Summarize(RunExperiment(AllPredictors(env::BuiltinScenarioNames()), {}).value())["scenarios"];
   auto mean = [&](const char* scenario, const char* predictor, const char* metric) {
     return s[scenario][predictor][metric]["mean"].get<double>();
   };

@@ -124,7 +124,7 @@ TEST_F(BridgeTest, ReplaysAnEthSliceOneLinePerFrameWithCvFirstPointAtPositionPlu
   ASSERT_NE(server, nullptr);
 
   const BridgeRun run = RunBridge({"--input", (dir_ / "eth_slice.txt").string(), "--server", server->server->address(),
-                             "--predictor", "cv", "--horizon", std::to_string(kHorizon)});
+                                   "--predictor", "cv", "--horizon", std::to_string(kHorizon)});
   ASSERT_EQ(run.exit_code, 0) << Stderr();
   ASSERT_EQ(run.lines.size(), frames.size()) << Stderr();
   double previous_t = -1e300;
@@ -192,7 +192,7 @@ TEST_F(BridgeTest, AtomWithFixedHumansGivesThetaCovarianceAndSolverStatusAndSkip
   auto server = testing::TestServer::Start();
   ASSERT_NE(server, nullptr);
   const BridgeRun run = RunBridge({"--input", (dir_ / "eth_slice.txt").string(), "--server", server->server->address(),
-                             "--predictor", "atom", "--humans", "2,3", "--oracle-goals", "--max-steps", "9"});
+                                   "--predictor", "atom", "--humans", "2,3", "--oracle-goals", "--max-steps", "9"});
   ASSERT_EQ(run.exit_code, 0) << Stderr();
   ASSERT_EQ(run.lines.size(), 9u) << Stderr();
   for (int k = 0; k < 9; ++k) {
@@ -225,11 +225,11 @@ TEST_F(BridgeTest, AtomWithFixedHumansGivesThetaCovarianceAndSolverStatusAndSkip
 }
 
 TEST_F(BridgeTest, CsvBadLinesAreNamedOnStderrAndTheGoodStepsStillCome) {
-  std::ofstream(dir_ / "data.csv") << "t,id,x,y,vx,vy\n"  // 1
-                                      "0.0,1,0,0,1,0\n"   // 2
-                                      "0.0,2,5,5,0,-1\n"  // 3
-                                      "oops,1,2,3,4,5\n"  // 4: not a number
-                                      "0.5,1,0.5,0,1,0\n"  // 5
+  std::ofstream(dir_ / "data.csv") << "t,id,x,y,vx,vy\n"    // 1
+                                      "0.0,1,0,0,1,0\n"     // 2
+                                      "0.0,2,5,5,0,-1\n"    // 3
+                                      "oops,1,2,3,4,5\n"    // 4: not a number
+                                      "0.5,1,0.5,0,1,0\n"   // 5
                                       "0.5,2,5,4.5,0,-1\n"  // 6
                                       "0.5,3,1,2\n"         // 7: 4 columns under a 6-column header
                                       "1.0,1,1.0,0,1,0\n"   // 8
@@ -237,7 +237,7 @@ TEST_F(BridgeTest, CsvBadLinesAreNamedOnStderrAndTheGoodStepsStillCome) {
   auto server = testing::TestServer::Start();
   ASSERT_NE(server, nullptr);
   const BridgeRun run = RunBridge({"--input", (dir_ / "data.csv").string(), "--server", server->server->address(),
-                             "--predictor", "cv", "--horizon", "4"});
+                                   "--predictor", "cv", "--horizon", "4"});
   ASSERT_EQ(run.exit_code, 0) << Stderr();
   const std::string err = Stderr();
   EXPECT_TRUE(absl::StrContains(err, "data.csv:4:")) << err;
@@ -267,12 +267,12 @@ TEST_F(BridgeTest, JsonLinesOnStdinWithARobotAndBadLines) {
       {
           R"({"t":0,"agents":[{"id":1,"x":0,"y":0},{"id":9,"x":3,"y":0,"vx":-1,"vy":0},{"id":4,"x":9,"y":9}]})",
           R"({"t":0.2,"agents":[{"id":1,"x":0.2,"y":0},{"id":9,"x":2.8,"y":0,"vx":-1,"vy":0}]})",
-          R"(this is not json)",                                      // 3
-          R"({"t":0.1,"agents":[]})",                                 // 4: t goes back
-          R"({"t":0.4,"agents":[{"id":1,"x":0.4,"y":0}]})",           // 5: the robot is missing
-          R"({"t":0.6,"agents":[{"id":1,"x":0.6,"y":0,"vx":1}]})",    // 6: vx without vy
-          "",                                                         // 7: blank, ignored
-          R"({"t":0.8,"agents":[{"id":"a","x":0,"y":0}]})",           // 8: id not a number
+          R"(this is not json)",                                    // 3
+          R"({"t":0.1,"agents":[]})",                               // 4: t goes back
+          R"({"t":0.4,"agents":[{"id":1,"x":0.4,"y":0}]})",         // 5: the robot is missing
+          R"({"t":0.6,"agents":[{"id":1,"x":0.6,"y":0,"vx":1}]})",  // 6: vx without vy
+          "",                                                       // 7: blank, ignored
+          R"({"t":0.8,"agents":[{"id":"a","x":0,"y":0}]})",         // 8: id not a number
           R"({"t":1.0,"agents":[{"id":9,"x":2.0,"y":0,"vx":-1,"vy":0},{"id":1,"x":1.0,"y":0}]})",
       });
   ASSERT_EQ(run.exit_code, 0) << Stderr();
@@ -311,24 +311,24 @@ TEST_F(BridgeTest, LinesThatUsedToAbortAreReportedAndSkippedAndLaterLinesAnswere
   const std::string deep = std::string(100000, '[') + std::string(100000, ']');
   const std::string bad_utf8 = std::string(R"({"t":6,"agents":[{"id":1,"x":0,"y":0,"name":")") + "\xff\xfe" + R"("}]})";
   const std::string with_nul = std::string(R"({"t":6.5,"agents":[{"id":1,"x":0,"y":0}]})") + std::string(1, '\0');
-  const BridgeRun run = RunBridge(
-      {"--server", server->server->address(), "--predictor", "cv", "--dt", "0.5", "--horizon", "2"},
-      {
-          R"({"t":0,"agents":[{"id":1,"x":0,"y":0}]})",                         // 1: answered
-          R"({"t":1,"agents":[{"id":1,"x":1e400,"y":0}]})",                      // 2: x beyond double
-          R"({"t":2,"agents":[{"id":1e400,"x":0,"y":0}]})",                      // 3: id beyond double
-          R"({"t":-1e999,"agents":[]})",                                         // 4: t beyond double
-          absl::StrCat(R"({"t":3,"agents":[{"id":1,"x":1)", std::string(400, '0'), R"(,"y":0}]})"),  // 5
-          absl::StrCat(R"({"t":4,"agents":[{"id":1,"x":0.4,"y":0}],"extra":)", deep, "}"),  // 6: fine
-          absl::StrCat(R"({"t":5,"agents":[],"pad":")", std::string(1100000, 'x'), R"("})"),  // 7: > 1 MiB
-          bad_utf8,                                                              // 8: invalid UTF-8
-          with_nul,                                                              // 9: a NUL byte
-          R"({"t":7,"agents":[{"id":1,"x":0.7,"y":0}]})",                        // 10: answered
-      });
+  const BridgeRun run =
+      RunBridge({"--server", server->server->address(), "--predictor", "cv", "--dt", "0.5", "--horizon", "2"},
+                {
+                    R"({"t":0,"agents":[{"id":1,"x":0,"y":0}]})",      // 1: answered
+                    R"({"t":1,"agents":[{"id":1,"x":1e400,"y":0}]})",  // 2: x beyond double
+                    R"({"t":2,"agents":[{"id":1e400,"x":0,"y":0}]})",  // 3: id beyond double
+                    R"({"t":-1e999,"agents":[]})",                     // 4: t beyond double
+                    absl::StrCat(R"({"t":3,"agents":[{"id":1,"x":1)", std::string(400, '0'), R"(,"y":0}]})"),  // 5
+                    absl::StrCat(R"({"t":4,"agents":[{"id":1,"x":0.4,"y":0}],"extra":)", deep, "}"),    // 6: fine
+                    absl::StrCat(R"({"t":5,"agents":[],"pad":")", std::string(1100000, 'x'), R"("})"),  // 7: > 1 MiB
+                    bad_utf8,                                        // 8: invalid UTF-8
+                    with_nul,                                        // 9: a NUL byte
+                    R"({"t":7,"agents":[{"id":1,"x":0.7,"y":0}]})",  // 10: answered
+                });
   ASSERT_EQ(run.exit_code, 0) << Stderr().substr(0, 4000);
   const std::string err = Stderr();
-  for (const char* where : {"<stdin>:2:", "<stdin>:3:", "<stdin>:4:", "<stdin>:5:", "<stdin>:7:", "<stdin>:8:",
-                            "<stdin>:9:"}) {
+  for (const char* where :
+       {"<stdin>:2:", "<stdin>:3:", "<stdin>:4:", "<stdin>:5:", "<stdin>:7:", "<stdin>:8:", "<stdin>:9:"}) {
     EXPECT_TRUE(absl::StrContains(err, where)) << where << "\n" << err.substr(0, 4000);
   }
   EXPECT_TRUE(absl::StrContains(err, "<stdin>:2: a number is out of range")) << err.substr(0, 4000);
@@ -353,8 +353,10 @@ TEST_F(BridgeTest, LinesThatUsedToAbortAreReportedAndSkippedAndLaterLinesAnswere
 TEST_F(BridgeTest, AJsonLinesFileWithAnOutOfRangeNumberIsReportedByFileAndLine) {
   auto server = testing::TestServer::Start();
   ASSERT_NE(server, nullptr);
-  std::ofstream(dir_ / "live.jsonl") << R"({"t":1,"agents":[{"id":1,"x":1e400,"y":0}]})" "\n"
-                                        R"({"t":2,"agents":[{"id":1,"x":2,"y":0}]})" "\n";
+  std::ofstream(dir_ / "live.jsonl") << R"({"t":1,"agents":[{"id":1,"x":1e400,"y":0}]})"
+                                        "\n"
+                                        R"({"t":2,"agents":[{"id":1,"x":2,"y":0}]})"
+                                        "\n";
   const BridgeRun run = RunBridge({"--input", (dir_ / "live.jsonl").string(), "--server", server->server->address(),
                                    "--predictor", "cv", "--dt", "1"});
   ASSERT_EQ(run.exit_code, 0) << Stderr();
@@ -374,8 +376,8 @@ TEST_F(BridgeTest, AServerRestartLosesNoObservation) {
   ASSERT_GT(child.pid, 0);
   LineReader reader(child.stdout_fd);
   auto frame = [](int k) {
-    return absl::StrCat(R"({"t":)", 0.1 * k, R"(,"agents":[{"id":7,"x":)", 0.1 * k,
-                        R"(,"y":0},{"id":8,"x":5,"y":)", -0.05 * k, "}]}");
+    return absl::StrCat(R"({"t":)", 0.1 * k, R"(,"agents":[{"id":7,"x":)", 0.1 * k, R"(,"y":0},{"id":8,"x":5,"y":)",
+                        -0.05 * k, "}]}");
   };
   std::vector<json> lines;
   for (int k = 0; k < kPerPhase; ++k) WriteLine(child.stdin_fd, frame(k));
@@ -415,7 +417,7 @@ TEST_F(BridgeTest, AServerRestartLosesNoObservation) {
       EXPECT_EQ(line["session"], 1);
     } else {
       if (later_session == 0) later_session = line["session"].get<int>();
-      EXPECT_GT(later_session, 1);  // a new session after the restart...
+      EXPECT_GT(later_session, 1);                // a new session after the restart...
       EXPECT_EQ(line["session"], later_session);  // ...and only one
     }
   }

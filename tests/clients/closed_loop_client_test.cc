@@ -61,8 +61,8 @@ TEST_P(ClosedLoopClientTest, RemoteRunWritesTheSameMetricsAndEpisodes) {
   for (int round = 0; round < 2; ++round) {
     absl::StatusOr<bench::RoundResult> a =
         bench::RunRound(*local_env, round, bench::RoundSeed(kSeed, round), local_predictor->get(), local_policy);
-    absl::StatusOr<bench::RoundResult> b = bench::RunRound(**remote_env, round, bench::RoundSeed(kSeed, round),
-                                                           remote_predictor->get(), remote_policy);
+    absl::StatusOr<bench::RoundResult> b =
+        bench::RunRound(**remote_env, round, bench::RoundSeed(kSeed, round), remote_predictor->get(), remote_policy);
     ASSERT_TRUE(a.ok()) << a.status();
     ASSERT_TRUE(b.ok()) << b.status();
     local_csv += bench::MetricsCsvRow(labels, *a);

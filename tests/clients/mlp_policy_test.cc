@@ -80,8 +80,11 @@ TEST(MlpWeights, MalformedFilesAreRefusedWithAClearError) {
   ExpectRefused([](auto& d) { d["obs_mean"][2] = nullptr; }, "obs_mean[2]: expected a number, got null");
   ExpectRefused([](auto& d) { d["layers"][1]["weight"][2].push_back(0.5); },
                 "layers[1].weight[2]: 5 columns, need 4 (the previous layer's outputs)");
-  ExpectRefused([](auto& d) { d["layers"][0]["weight"][0] = {1.0, 2.0}; },
-                "layers[0].weight[0]: 2 columns, need 3 (input_size)");
+  ExpectRefused(
+      [](auto& d) {
+        d["layers"][0]["weight"][0] = {1.0, 2.0};
+      },
+      "layers[0].weight[0]: 2 columns, need 3 (input_size)");
   ExpectRefused([](auto& d) { d["layers"][2]["bias"] = {0.0}; }, "layers[2].bias: 1 values, need 2");
   ExpectRefused([](auto& d) { d["layers"][0]["activation"] = "gelu"; }, "layers[0].activation: 'gelu'");
   ExpectRefused([](auto& d) { d["layers"].erase(2); }, "the last layer has 3 outputs, need 2");
@@ -99,8 +102,7 @@ TEST(MlpWeights, MalformedFilesAreRefusedWithAClearError) {
   EXPECT_NE(missing.status().message().find("/nonexistent/policy.json"), std::string::npos);
   // Through atom-bench's planner names.
   const SceneSpec scene = env::Env::Create(env::LoadScenario("exchange").value())->MakeScene(10);
-  EXPECT_EQ(MakePolicy("mlp:/nonexistent/policy.json", "exchange", scene).status().code(),
-            absl::StatusCode::kNotFound);
+  EXPECT_EQ(MakePolicy("mlp:/nonexistent/policy.json", "exchange", scene).status().code(), absl::StatusCode::kNotFound);
 }
 
 std::string WriteTemp(const std::string& name, const std::string& text) {
@@ -112,21 +114,27 @@ std::string WriteTemp(const std::string& name, const std::string& text) {
 // One linear layer with zero weights: the action is scale·tanh(bias), whatever the input.
 nlohmann::json ConstantPolicy(const std::string& scenario, int base, const std::string& predictor, int horizon,
                               int input, double bx, double by) {
-  nlohmann::json doc{{"format", "atom-gym-mlp-policy"}, {"version", 1}, {"scenario", scenario},
-                     {"predictor", predictor}, {"prediction_horizon", horizon}, {"base_observation_size", base},
-                     {"input_size", input}, {"obs_mean", std::vector<double>(input, 0.0)},
-                     {"obs_std", std::vector<double>(input, 1.0)}, {"obs_clip", 10.0}, {"action_scale", 1.0}};
-  doc["layers"] = nlohmann::json::array(
-      {{{"weight", std::vector<std::vector<double>>(2, std::vector<double>(input, 0.0))},
-        {"bias", {bx, by}},
-        {"activation", "none"}}});
+  nlohmann::json doc{{"format", "atom-gym-mlp-policy"},
+                     {"version", 1},
+                     {"scenario", scenario},
+                     {"predictor", predictor},
+                     {"prediction_horizon", horizon},
+                     {"base_observation_size", base},
+                     {"input_size", input},
+                     {"obs_mean", std::vector<double>(input, 0.0)},
+                     {"obs_std", std::vector<double>(input, 1.0)},
+                     {"obs_clip", 10.0},
+                     {"action_scale", 1.0}};
+  doc["layers"] =
+      nlohmann::json::array({{{"weight", std::vector<std::vector<double>>(2, std::vector<double>(input, 0.0))},
+                              {"bias", {bx, by}},
+                              {"activation", "none"}}});
   return doc;
 }
 
 TEST(MlpPolicy, RunsEveryRoundOfTheClosedLoopWithoutAPredictor) {
   // exchange: 2 agents, observation 3 + 16. Straight at −x at 1 m/s (tanh(20) = 1 in double).
-  const std::string path =
-      WriteTemp("west.json", ConstantPolicy("exchange", 19, "", 0, 19, -20.0, 0.0).dump());
+  const std::string path = WriteTemp("west.json", ConstantPolicy("exchange", 19, "", 0, 19, -20.0, 0.0).dump());
   ExperimentConfig config;
   config.scenarios = {"exchange"};
   config.predictors = {"none"};
@@ -158,8 +166,7 @@ TEST(MlpPolicy, RefusesAnEnvItWasNotTrainedFor) {
 
   MlpPolicy wider(ParseMlpWeights(ConstantPolicy("", 27, "", 0, 27, 0, 0).dump()).value());
   r = RunRound(env, 0, 1, nullptr, wider);
-  EXPECT_NE(r.status().message().find("the env's observation has 19 values, the weights expect 27"),
-            std::string::npos)
+  EXPECT_NE(r.status().message().find("the env's observation has 19 values, the weights expect 27"), std::string::npos)
       << r.status().message();
 
   // Trained with cv predictions over 3 knots (2·3·1 more inputs): needs the predictor.
@@ -192,7 +199,8 @@ TEST(MlpPolicy, PredictionBlockIsTheVectorEnvsObservationLayout) {
     env::Env env = env::Env::Create(scenario).value();
     std::unique_ptr<Predictor> predictor = MakePredictor(kind, env.MakeScene(horizon), {}).value();
     const int base = env.Spec().observation_size, input = base + 2 * horizon;
-    RecordingMlp policy(ParseMlpWeights(ConstantPolicy("doorway", base, kind, horizon, input, 0.3, 0.1).dump()).value());
+    RecordingMlp policy(
+        ParseMlpWeights(ConstantPolicy("doorway", base, kind, horizon, input, 0.3, 0.1).dump()).value());
     const std::uint64_t seed = 5;
     const RoundResult round = RunRound(env, 0, seed, predictor.get(), policy).value();
     ASSERT_EQ(policy.inputs.size(), round.commands.size());

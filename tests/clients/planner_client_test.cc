@@ -80,8 +80,8 @@ TEST_F(PlannerClientTest, AnInfeasibleProblemIsAPlanNotAnError) {
   // Humans on every side, closer than the collision distance after one step whatever we do.
   for (int h = 0; h < 8; ++h) {
     const double a = 2 * M_PI * h / 8;
-    p.humans.push_back({{Vec2(0.9 * std::cos(a), 0.9 * std::sin(a)), Vec2(0.45 * std::cos(a), 0.45 * std::sin(a))},
-                        0.25, h});
+    p.humans.push_back(
+        {{Vec2(0.9 * std::cos(a), 0.9 * std::sin(a)), Vec2(0.45 * std::cos(a), 0.45 * std::sin(a))}, 0.25, h});
   }
   auto local = *SamplingMpcPlanner::Create({});
   client::PlannerClient remote(server_->Connect());

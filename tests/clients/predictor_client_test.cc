@@ -18,7 +18,6 @@ namespace {
 
 class PredictorClientTest : public testing::SharedServerTest<> {
  protected:
-
   // Runs `rounds` of `scenario` in-process with a local predictor and, on an identical local
   // env, with the remote one; compares every prediction.
   void Compare(const std::string& scenario, const std::string& kind, const PredictorConfig& config,
@@ -42,7 +41,6 @@ class PredictorClientTest : public testing::SharedServerTest<> {
       testing::ExpectSameTrace(*a, *b);
     }
   }
-
 };
 
 TEST_F(PredictorClientTest, AtomOnExchangeOverTwoRoundsStream) { Compare("exchange", "atom", {}, {0, 1}, true); }

@@ -65,11 +65,11 @@ TEST_F(DoorwayRuleTest, RobotPassedAndEtas) {
   EXPECT_TRUE(h.RobotHasPassed({3.26, 2.5}, 0.25));
   EXPECT_FALSE(h.RobotHasPassed({3.24, 2.5}, 0.25));
   EXPECT_FALSE(h.RobotHasPassed({0.0, 1.0}, 0.25));
-  EXPECT_DOUBLE_EQ(h.RobotEta({1.0, 2.5}, {0.5, 0.0}), 2.0);   // 1 m at 0.5 m/s
-  EXPECT_DOUBLE_EQ(h.RobotEta({1.0, 2.5}, {0.5, 0.5}), 2.0);   // only the closing component counts
-  EXPECT_EQ(h.RobotEta({1.0, 2.5}, {-0.5, 0.0}), kInf);        // moving away
-  EXPECT_EQ(h.RobotEta({1.0, 2.5}, {0.0, 0.0}), kInf);         // standing
-  EXPECT_DOUBLE_EQ(h.RobotEta({2.5, 2.5}, {0.0, 0.0}), 0.0);   // in the door
+  EXPECT_DOUBLE_EQ(h.RobotEta({1.0, 2.5}, {0.5, 0.0}), 2.0);  // 1 m at 0.5 m/s
+  EXPECT_DOUBLE_EQ(h.RobotEta({1.0, 2.5}, {0.5, 0.5}), 2.0);  // only the closing component counts
+  EXPECT_EQ(h.RobotEta({1.0, 2.5}, {-0.5, 0.0}), kInf);       // moving away
+  EXPECT_EQ(h.RobotEta({1.0, 2.5}, {0.0, 0.0}), kInf);        // standing
+  EXPECT_DOUBLE_EQ(h.RobotEta({2.5, 2.5}, {0.0, 0.0}), 0.0);  // in the door
   const double eta = h.HumanEta(0.25);
   EXPECT_GT(eta, 0.0);
   EXPECT_LT(eta, 10.0);
@@ -139,10 +139,10 @@ TEST_F(DoorwayRuleTest, CooperativeYieldsOnlyToARobotThatWouldBeFirst) {
     // A robot whose ETA is longer than the human's: no yield.
     const double far = 0.6 * (human_eta + 2.0);
     EXPECT_FALSE(h.ShouldYield(Context({2.0 - far, 2.5}, {0.6, 0})));
-    EXPECT_FALSE(h.ShouldYield(Context({0, 1}, {0, 0})));          // standing robot
-    EXPECT_FALSE(h.ShouldYield(Context({1.0, 2.5}, {-0.6, 0})));   // leaving
-    EXPECT_FALSE(h.ShouldYield(Context({3.5, 2.5}, {-0.6, 0})));   // already through
-    EXPECT_TRUE(h.ShouldYield(Context({2.5, 2.5}, {0.0, 0})));     // standing in the door
+    EXPECT_FALSE(h.ShouldYield(Context({0, 1}, {0, 0})));         // standing robot
+    EXPECT_FALSE(h.ShouldYield(Context({1.0, 2.5}, {-0.6, 0})));  // leaving
+    EXPECT_FALSE(h.ShouldYield(Context({3.5, 2.5}, {-0.6, 0})));  // already through
+    EXPECT_TRUE(h.ShouldYield(Context({2.5, 2.5}, {0.0, 0})));    // standing in the door
   }
 }
 
@@ -219,8 +219,8 @@ TEST(DoorwayEpisodeTest, ConservativeLetsTheRobotThroughFirst) {
     if (through.waiting[k - 1] && !through.waiting[k]) resumed = k;
   }
   ASSERT_GT(resumed, 0u);
-  EXPECT_GT(through.robot[resumed - 1].x(), 3.25);   // passed at the start of step `resumed`
-  EXPECT_LE(through.robot[resumed - 2].x(), 3.25);   // and not a step earlier
+  EXPECT_GT(through.robot[resumed - 1].x(), 3.25);  // passed at the start of step `resumed`
+  EXPECT_LE(through.robot[resumed - 2].x(), 3.25);  // and not a step earlier
   for (size_t k = 0; k < through.human.size(); ++k) {
     if (through.human[k].x() >= 2.0) {
       EXPECT_GT(through.robot[k].x(), 3.25) << "human entered the door before the robot passed, step " << k + 1;
@@ -247,7 +247,8 @@ TEST(DoorwayEpisodeTest, AggressiveNeverWaits) {
     for (bool drive : {false, true}) {
       Trace t = RunEpisode(*env, round, drive);
       EXPECT_EQ(Count(t.waiting), 0) << "round " << round + 1;
-      for (size_t k = 0; k < t.human.size(); ++k) EXPECT_EQ(t.human[k], env->ScriptOf(0)[std::min(k + 1, env->ScriptOf(0).size() - 1)]);
+      for (size_t k = 0; k < t.human.size(); ++k)
+        EXPECT_EQ(t.human[k], env->ScriptOf(0)[std::min(k + 1, env->ScriptOf(0).size() - 1)]);
     }
   }
 }

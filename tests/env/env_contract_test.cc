@@ -33,9 +33,9 @@ TEST(EnvContractTest, HugeActionsAreClippedToTheDiscKeepingTheirDirection) {
     const double vmax = env->Spec().robot_max_speed;
     const struct {
       double x, y;
-    } actions[] = {{1e308, 1e308},   {-1e308, -1e308}, {1e308, -1e308}, {-1e308, 1e308}, {1e200, 1e200},
-                   {1e200, -3e199},  {1e155, 1e155},   {1e154, 0.0},    {0.0, -1e308},   {DBL_MAX, DBL_MAX},
-                   {-DBL_MAX, 1.0},  {DBL_MAX, 1e-300}, {3e153, 4e153}, {1e-300, 1e308}};
+    } actions[] = {{1e308, 1e308},  {-1e308, -1e308},  {1e308, -1e308}, {-1e308, 1e308}, {1e200, 1e200},
+                   {1e200, -3e199}, {1e155, 1e155},    {1e154, 0.0},    {0.0, -1e308},   {DBL_MAX, DBL_MAX},
+                   {-DBL_MAX, 1.0}, {DBL_MAX, 1e-300}, {3e153, 4e153},  {1e-300, 1e308}};
     for (const auto& a : actions) {
       SCOPED_TRACE(absl::StrCat(name, ": action (", a.x, ", ", a.y, ")"));
       ASSERT_TRUE(env->Reset(0).ok());

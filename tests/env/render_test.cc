@@ -60,8 +60,8 @@ Image DecodePng(const std::string& png) {
       for (int x = 0; x < img.width; ++x) {
         std::uint32_t px;
         std::memcpy(&px, data + y * stride + 4 * x, 4);
-        img.pixels.push_back({static_cast<std::uint8_t>(px >> 16), static_cast<std::uint8_t>(px >> 8),
-                              static_cast<std::uint8_t>(px)});
+        img.pixels.push_back(
+            {static_cast<std::uint8_t>(px >> 16), static_cast<std::uint8_t>(px >> 8), static_cast<std::uint8_t>(px)});
       }
     }
   }
@@ -69,7 +69,9 @@ Image DecodePng(const std::string& png) {
   return img;
 }
 
-std::string ToString(const Rgb& c) { return "(" + std::to_string(c.r) + "," + std::to_string(c.g) + "," + std::to_string(c.b) + ")"; }
+std::string ToString(const Rgb& c) {
+  return "(" + std::to_string(c.r) + "," + std::to_string(c.g) + "," + std::to_string(c.b) + ")";
+}
 
 // Bounds [0,10]×[0,5], margin 0, width 200 → 20 px/m, 200×100 px:
 //   u = 20·x, v = 100 − 20·y.

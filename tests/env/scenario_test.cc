@@ -110,7 +110,7 @@ TEST(ScenarioTest, DoorwayMatchesThePaper) {
   EXPECT_DOUBLE_EQ(s->bounds.min.y(), 0.0);
   EXPECT_DOUBLE_EQ(s->bounds.max.y(), 5.0);
   const ObstacleMap obstacles = s->Obstacles();
-  ASSERT_EQ(obstacles.polygons.size(), 2u + 4u);  // the two blocks, then the solid bounds' slabs
+  ASSERT_EQ(obstacles.polygons.size(), 2u + 4u);                   // the two blocks, then the solid bounds' slabs
   EXPECT_TRUE(ContainsPoint(obstacles.polygons[0], {2.5, 3.3}));   // upper block y ∈ [3.25, 5]
   EXPECT_TRUE(ContainsPoint(obstacles.polygons[1], {2.5, 1.7}));   // lower block y ∈ [0, 1.75]
   EXPECT_FALSE(ContainsPoint(obstacles.polygons[0], {2.5, 3.2}));  // door y ∈ [1.75, 3.25]
@@ -127,8 +127,9 @@ TEST(ScenarioTest, DoorwayMatchesThePaper) {
   const double kD[] = {-2.0, -2.1, -2.2, -2.3, -2.4, -2.4, -2.1, -2.5, -2.3, -2.6, -2.8, -2.9, -3.0, -3.1, -3.2};
   for (int r = 0; r < 15; ++r) {
     const auto& d = std::get<DoorwayParams>(s->rounds[r].humans[0].model);
-    EXPECT_EQ(d.style, r < 5 ? DoorwayStyle::kConservative : r < 10 ? DoorwayStyle::kCooperative
-                                                                     : DoorwayStyle::kAggressive);
+    EXPECT_EQ(d.style, r < 5    ? DoorwayStyle::kConservative
+                       : r < 10 ? DoorwayStyle::kCooperative
+                                : DoorwayStyle::kAggressive);
     EXPECT_DOUBLE_EQ(d.path.v, kV[r]);
     EXPECT_DOUBLE_EQ(d.path.detour, kD[r]);
     EXPECT_DOUBLE_EQ(d.path.sigma, 2.0);
@@ -273,10 +274,11 @@ INSTANTIATE_TEST_SUITE_P(
                   "t.textproto:8:1: rounds[0]: the round has no step limit: max_steps is 0 and no human's script "
                   "bounds it (social-force humans, and doorway humans that yield without max_wait_steps, may go on "
                   "forever); set max_steps"},
-        Malformed{"DoorwayWithoutStyle",
-                  Replace("scripted_path { v: 1 }", "doorway { path { v: 1 } door { min { x: 1 y: 1 } max { x: 2 y: 3 } } }"),
-                  "t.textproto:8:30: rounds[0].humans[0].doorway.style: required: DOORWAY_STYLE_CONSERVATIVE, "
-                  "DOORWAY_STYLE_COOPERATIVE or DOORWAY_STYLE_AGGRESSIVE"},
+        Malformed{
+            "DoorwayWithoutStyle",
+            Replace("scripted_path { v: 1 }", "doorway { path { v: 1 } door { min { x: 1 y: 1 } max { x: 2 y: 3 } } }"),
+            "t.textproto:8:30: rounds[0].humans[0].doorway.style: required: DOORWAY_STYLE_CONSERVATIVE, "
+            "DOORWAY_STYLE_COOPERATIVE or DOORWAY_STYLE_AGGRESSIVE"},
         Malformed{"NoBehaviourModel", Replace("scripted_path { v: 1 }", "noise_std: 0.1"),
                   "t.textproto:8:10: rounds[0].humans[0]: no behaviour model (set scripted_path, doorway or "
                   "social_force)"},
@@ -299,16 +301,18 @@ TEST(ScenarioTest, WallsTooThinForBox2dAndPathsOfTooManyStepsAreRefused) {
   ASSERT_FALSE(tiny_step.ok());
   EXPECT_TRUE(absl::StrContains(tiny_step.status().message(), "scripted_path.v: the path is")) << tiny_step.status();
   EXPECT_TRUE(absl::StrContains(tiny_step.status().message(), "more than 100000 steps")) << tiny_step.status();
-  absl::StatusOr<ScenarioSpec> huge_detour = ParseScenarioText(Replace("v: 1 }", "v: 1 detour: 1e300 }"), "t.textproto");
+  absl::StatusOr<ScenarioSpec> huge_detour =
+      ParseScenarioText(Replace("v: 1 }", "v: 1 detour: 1e300 }"), "t.textproto");
   ASSERT_FALSE(huge_detour.ok());
-  EXPECT_TRUE(absl::StrContains(huge_detour.status().message(), "scripted_path.v: the path is")) << huge_detour.status();
+  EXPECT_TRUE(absl::StrContains(huge_detour.status().message(), "scripted_path.v: the path is"))
+      << huge_detour.status();
   // Walls of 1 cm and paths of 100000 steps are still fine.
   EXPECT_TRUE(ParseScenarioText(Replace("max { x: 2 y: 1 }", "max { x: 1.01 y: 1 }"), "t.textproto").ok());
 }
 
 TEST(ScenarioTest, NeverCrashesOnGarbage) {
-  const std::string inputs[] = {"", "\x01\x02\xff", "{{{{", "agents { agents { } }", "rounds: 3",
-                                "dt: 1e400", "dt: nan", "bounds { min { x: inf } }"};
+  const std::string inputs[] = {"",          "\x01\x02\xff", "{{{{",    "agents { agents { } }",
+                                "rounds: 3", "dt: 1e400",    "dt: nan", "bounds { min { x: inf } }"};
   for (const std::string& text : inputs) {
     absl::StatusOr<ScenarioSpec> s = ParseScenarioText(text, "g");
     EXPECT_FALSE(s.ok()) << text;

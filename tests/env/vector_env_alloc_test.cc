@@ -27,7 +27,7 @@ TEST(VectorEnvAllocationTest, StepDoesNotAllocate) {
       ASSERT_TRUE(vec->Reset(0).ok());
       std::vector<double> actions(2 * n, 0.0);
       for (int i = 0; i < n; ++i) actions[2 * i] = 0.01 * i;  // barely moving: no env ends
-      ASSERT_TRUE(vec->Step(actions).ok());  // warm-up
+      ASSERT_TRUE(vec->Step(actions).ok());                   // warm-up
       const long before = testing::Allocations();
       const long chunks_before = testing::WatchedAllocations();
       for (int t = 0; t < 5; ++t) {

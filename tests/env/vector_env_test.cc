@@ -43,9 +43,11 @@ void Actions(const VectorBatch& b, const EnvSpec& spec, int t, std::vector<doubl
 
 VectorEnv MakeVector(const ScenarioSpec& s, int n, int threads, AutoresetMode mode, std::string predictor = "",
                      int horizon = 0) {
-  absl::StatusOr<VectorEnv> v = VectorEnv::Create(
-      s, {.num_envs = n, .threads = threads, .autoreset_mode = mode, .predictor = predictor,
-          .prediction_horizon = horizon});
+  absl::StatusOr<VectorEnv> v = VectorEnv::Create(s, {.num_envs = n,
+                                                      .threads = threads,
+                                                      .autoreset_mode = mode,
+                                                      .predictor = predictor,
+                                                      .prediction_horizon = horizon});
   EXPECT_TRUE(v.ok()) << v.status();
   return *std::move(v);
 }
@@ -81,8 +83,7 @@ TEST(VectorEnvTest, NextStepEqualsSeparateEnvs) {
           EXPECT_EQ((*b)->step[i], 0);
           EXPECT_EQ((*b)->round[i], envs[i].round());
         } else {
-          absl::StatusOr<StepResult> r =
-              envs[i].Step(absl::MakeConstSpan(actions).subspan(2 * i, 2));
+          absl::StatusOr<StepResult> r = envs[i].Step(absl::MakeConstSpan(actions).subspan(2 * i, 2));
           ASSERT_TRUE(r.ok());
           EXPECT_EQ((*b)->autoreset[i], 0);
           EXPECT_EQ((*b)->rewards[i], r->reward) << name << " env " << i << " t " << t;

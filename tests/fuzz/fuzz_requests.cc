@@ -26,31 +26,58 @@ using server::ConvertLimits;
 
 // Index = the first byte of an input (mod the count). Append only: the corpus depends on it.
 enum RequestType : std::uint8_t {
-  kListScenarios, kCreateEnv, kReset, kStep, kCloseEnv, kRender,
-  kCreateVectorEnv, kVectorReset, kVectorStep, kCloseVectorEnv,
-  kListPredictors, kCreateSession, kObserve, kCloseSession,
+  kListScenarios,
+  kCreateEnv,
+  kReset,
+  kStep,
+  kCloseEnv,
+  kRender,
+  kCreateVectorEnv,
+  kVectorReset,
+  kVectorStep,
+  kCloseVectorEnv,
+  kListPredictors,
+  kCreateSession,
+  kObserve,
+  kCloseSession,
   kPlan,
   kNumRequestTypes
 };
 
 std::unique_ptr<Message> NewRequest(RequestType type) {
   switch (type) {
-    case kListScenarios: return std::make_unique<v1::ListScenariosRequest>();
-    case kCreateEnv: return std::make_unique<v1::CreateEnvRequest>();
-    case kReset: return std::make_unique<v1::ResetRequest>();
-    case kStep: return std::make_unique<v1::StepRequest>();
-    case kCloseEnv: return std::make_unique<v1::CloseEnvRequest>();
-    case kRender: return std::make_unique<v1::RenderRequest>();
-    case kCreateVectorEnv: return std::make_unique<v1::CreateVectorEnvRequest>();
-    case kVectorReset: return std::make_unique<v1::VectorResetRequest>();
-    case kVectorStep: return std::make_unique<v1::VectorStepRequest>();
-    case kCloseVectorEnv: return std::make_unique<v1::CloseVectorEnvRequest>();
-    case kListPredictors: return std::make_unique<v1::ListPredictorsRequest>();
-    case kCreateSession: return std::make_unique<v1::CreateSessionRequest>();
-    case kObserve: return std::make_unique<v1::ObserveRequest>();
-    case kCloseSession: return std::make_unique<v1::CloseSessionRequest>();
-    case kPlan: return std::make_unique<v1::PlanRequest>();
-    case kNumRequestTypes: break;
+    case kListScenarios:
+      return std::make_unique<v1::ListScenariosRequest>();
+    case kCreateEnv:
+      return std::make_unique<v1::CreateEnvRequest>();
+    case kReset:
+      return std::make_unique<v1::ResetRequest>();
+    case kStep:
+      return std::make_unique<v1::StepRequest>();
+    case kCloseEnv:
+      return std::make_unique<v1::CloseEnvRequest>();
+    case kRender:
+      return std::make_unique<v1::RenderRequest>();
+    case kCreateVectorEnv:
+      return std::make_unique<v1::CreateVectorEnvRequest>();
+    case kVectorReset:
+      return std::make_unique<v1::VectorResetRequest>();
+    case kVectorStep:
+      return std::make_unique<v1::VectorStepRequest>();
+    case kCloseVectorEnv:
+      return std::make_unique<v1::CloseVectorEnvRequest>();
+    case kListPredictors:
+      return std::make_unique<v1::ListPredictorsRequest>();
+    case kCreateSession:
+      return std::make_unique<v1::CreateSessionRequest>();
+    case kObserve:
+      return std::make_unique<v1::ObserveRequest>();
+    case kCloseSession:
+      return std::make_unique<v1::CloseSessionRequest>();
+    case kPlan:
+      return std::make_unique<v1::PlanRequest>();
+    case kNumRequestTypes:
+      break;
   }
   return nullptr;
 }
@@ -133,7 +160,8 @@ void Run(RequestType type, const Message& message) {
     case kVectorStep: {
       const auto& r = static_cast<const v1::VectorStepRequest&>(message);
       std::vector<double> actions;
-      for (int num_envs : {1, 4, limits.max_vector_envs}) (void)server::ActionsFromTensor(r.actions(), num_envs, &actions);
+      for (int num_envs : {1, 4, limits.max_vector_envs})
+        (void)server::ActionsFromTensor(r.actions(), num_envs, &actions);
       return;
     }
     case kCreateSession: {

@@ -61,9 +61,21 @@ int main(int argc, char** argv) {
 
   // Type bytes: the RequestType enum of fuzz_requests.cc.
   enum : std::uint8_t {
-    kListScenarios, kCreateEnv, kReset, kStep, kCloseEnv, kRender,
-    kCreateVectorEnv, kVectorReset, kVectorStep, kCloseVectorEnv,
-    kListPredictors, kCreateSession, kObserve, kCloseSession, kPlan
+    kListScenarios,
+    kCreateEnv,
+    kReset,
+    kStep,
+    kCloseEnv,
+    kRender,
+    kCreateVectorEnv,
+    kVectorReset,
+    kVectorStep,
+    kCloseVectorEnv,
+    kListPredictors,
+    kCreateSession,
+    kObserve,
+    kCloseSession,
+    kPlan
   };
   absl::StatusOr<env::Env> env = env::MakeEnv("exchange");
   if (!env.ok() || !env->Reset(std::uint64_t{0}).ok()) return 1;

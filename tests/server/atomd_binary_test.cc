@@ -97,9 +97,9 @@ TEST_F(AtomdBinaryTest, ServesOnAChosenPortAndStopsGracefullyOnSigterm) {
 
   // The health probe binary: SERVING → 0.
   EXPECT_EQ(RunToExit({ATOM_HEALTH_PATH, "--address", address}, dir_ / "health.err"), 0);
-  EXPECT_EQ(RunToExit({ATOM_HEALTH_PATH, "--address", address, "--service", "atom.v1.PredictorService"},
-                      dir_ / "health.err"),
-            0);
+  EXPECT_EQ(
+      RunToExit({ATOM_HEALTH_PATH, "--address", address, "--service", "atom.v1.PredictorService"}, dir_ / "health.err"),
+      0);
 
   // An idle open stream must not hold up the shutdown beyond the grace.
   auto streaming = client::RemoteEnv::Create(*connection, "exchange");
@@ -158,7 +158,8 @@ TEST_F(AtomdBinaryTest, DefaultsAreTheLoopbackAddressAndTheDocumentedLimits) {
 
 TEST_F(AtomdBinaryTest, BadFlagsExitWithTwo) {
   EXPECT_EQ(RunToExit({ATOMD_PATH, "--workers", "-1"}, dir_ / "stderr"), 2);
-  EXPECT_EQ(RunToExit({ATOMD_PATH, "--tls-cert", "/nonexistent.pem", "--tls-key", "/nonexistent.key"}, dir_ / "stderr"), 2);
+  EXPECT_EQ(RunToExit({ATOMD_PATH, "--tls-cert", "/nonexistent.pem", "--tls-key", "/nonexistent.key"}, dir_ / "stderr"),
+            2);
   EXPECT_EQ(RunToExit({ATOMD_PATH, "--tls-key", (dir_ / "token").string()}, dir_ / "stderr"), 2);
   std::ofstream(dir_ / "empty");
   EXPECT_EQ(RunToExit({ATOMD_PATH, "--auth-token-file", (dir_ / "empty").string()}, dir_ / "stderr"), 2);

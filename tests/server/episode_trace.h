@@ -120,7 +120,8 @@ inline void ExpectSamePrediction(const Prediction& a, const Prediction& b) {
   ASSERT_EQ(a.theta_mean.size(), b.theta_mean.size());
   ASSERT_EQ(a.theta_cov.rows(), b.theta_cov.rows());
   ASSERT_EQ(a.theta_cov.cols(), b.theta_cov.cols());
-  EXPECT_TRUE(a.theta_mean == b.theta_mean) << "step " << a.step << "\n" << a.theta_mean.transpose() << "\n"
+  EXPECT_TRUE(a.theta_mean == b.theta_mean) << "step " << a.step << "\n"
+                                            << a.theta_mean.transpose() << "\n"
                                             << b.theta_mean.transpose();
   EXPECT_TRUE(a.theta_cov == b.theta_cov) << "step " << a.step;
   EXPECT_EQ(a.solver.status, b.solver.status);

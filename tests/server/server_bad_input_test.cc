@@ -22,10 +22,10 @@
 namespace atom {
 namespace {
 
-using ::testing::HasSubstr;
 using client::EnvClient;
 using client::PlannerClient;
 using client::PredictorClient;
+using ::testing::HasSubstr;
 using testing::TestServer;
 
 void ExpectError(const absl::Status& status, absl::StatusCode code, std::string_view text) {
@@ -133,10 +133,11 @@ class BadInputTest : public testing::SharedServerTest<> {
 
 // A valid scenario text with n agents (1 robot + n-1 scripted humans).
 std::string ScenarioWithAgents(int n) {
-  std::string text = "name: \"many\" dt: 1.0 physics_substeps: 4\n"
-                     "bounds { min { x: -100 y: -100 } max { x: 100 y: 100 } }\n"
-                     "agents { name: \"robot\" kind: AGENT_KIND_ROBOT start { x: 0 y: -20 } goal { x: 0 y: 20 }"
-                     " max_speed: 1.0 }\n";
+  std::string text =
+      "name: \"many\" dt: 1.0 physics_substeps: 4\n"
+      "bounds { min { x: -100 y: -100 } max { x: 100 y: 100 } }\n"
+      "agents { name: \"robot\" kind: AGENT_KIND_ROBOT start { x: 0 y: -20 } goal { x: 0 y: 20 }"
+      " max_speed: 1.0 }\n";
   for (int i = 1; i < n; ++i) {
     absl::StrAppend(&text, "agents { name: \"h", i, "\" kind: AGENT_KIND_HUMAN start { x: ", 3 * i,
                     " y: 0 } goal { x: ", 3 * i, " y: 10 } default_behavior { scripted_path { v: 1.0 } } }\n");
@@ -307,7 +308,8 @@ TEST_F(BadInputTest, CreateSessionWithoutAgentsIsInvalid) {
 
 TEST_F(BadInputTest, CreateSessionTooManyAgentsIsInvalid) {
   v1::CreateSessionRequest request = GoodSession();
-  while (request.scene().agents_size() <= kMaxAgents) *request.mutable_scene()->add_agents() = request.scene().agents(0);
+  while (request.scene().agents_size() <= kMaxAgents)
+    *request.mutable_scene()->add_agents() = request.scene().agents(0);
   ExpectError(CreateSession(request), absl::StatusCode::kInvalidArgument, "scene.agents: 17 agents, need 1..16");
 }
 
@@ -573,12 +575,18 @@ TEST(BadInputLimitsTest, OversizedMessageIsResourceExhausted) {
 
 TEST_F(BadInputTest, GarbageBytesToEveryMethodNeverCrashTheServer) {
   const std::vector<std::string> methods = {
-      "/atom.v1.EnvService/ListScenarios",        "/atom.v1.EnvService/CreateEnv",
-      "/atom.v1.EnvService/Reset",                "/atom.v1.EnvService/Step",
-      "/atom.v1.EnvService/StepStream",           "/atom.v1.EnvService/CloseEnv",
-      "/atom.v1.PredictorService/ListPredictors", "/atom.v1.PredictorService/CreateSession",
-      "/atom.v1.PredictorService/Observe",        "/atom.v1.PredictorService/ObserveStream",
-      "/atom.v1.PredictorService/CloseSession",   "/atom.v1.PlannerService/Plan",
+      "/atom.v1.EnvService/ListScenarios",
+      "/atom.v1.EnvService/CreateEnv",
+      "/atom.v1.EnvService/Reset",
+      "/atom.v1.EnvService/Step",
+      "/atom.v1.EnvService/StepStream",
+      "/atom.v1.EnvService/CloseEnv",
+      "/atom.v1.PredictorService/ListPredictors",
+      "/atom.v1.PredictorService/CreateSession",
+      "/atom.v1.PredictorService/Observe",
+      "/atom.v1.PredictorService/ObserveStream",
+      "/atom.v1.PredictorService/CloseSession",
+      "/atom.v1.PlannerService/Plan",
   };
   std::mt19937_64 rng(7);
   grpc::GenericStub stub(connection_->channel());
@@ -609,7 +617,8 @@ TEST_F(BadInputTest, RandomFieldValuesNeverCrashTheServer) {
     create.mutable_scene()->mutable_agents(static_cast<int>(rng() % 2))->mutable_goal()->set_x(value());
     create.mutable_scene()->set_dt(value());
     create.mutable_config()->mutable_atom()->mutable_human_prior()->set_v_max(value());
-    create.mutable_config()->mutable_atom()->mutable_solver()->set_max_iterations(static_cast<std::uint32_t>(rng() % 5));
+    create.mutable_config()->mutable_atom()->mutable_solver()->set_max_iterations(
+        static_cast<std::uint32_t>(rng() % 5));
     create.mutable_config()->mutable_sf()->set_v0(value());
     absl::StatusOr<v1::CreateSessionResponse> created = predictors_->CreateSession(create);
     if (created.ok()) predictors_->CloseSession(created->session_id()).IgnoreError();

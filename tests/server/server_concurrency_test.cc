@@ -67,8 +67,8 @@ TEST(ServerConcurrencyTest, SixteenClientsRunFullEpisodesWithoutErrorsOrCrossTal
       client::RemotePredictorOptions predictor_options;
       predictor_options.stream = !plan.stream;
       predictor_options.client_label = "client-" + std::to_string(i);
-      auto predictor = client::RemotePredictor::Create(*connection, plan.predictor, (*env)->MakeScene(10), {},
-                                                       predictor_options);
+      auto predictor =
+          client::RemotePredictor::Create(*connection, plan.predictor, (*env)->MakeScene(10), {}, predictor_options);
       if (!predictor.ok()) {
         errors[i] = std::string(predictor.status().message());
         return;

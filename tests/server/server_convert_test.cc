@@ -250,7 +250,8 @@ TEST(ServerConvertTest, StepInfoCarriesTheSubstepMinimumDistance) {
   server::StepInfoToProto(info, &proto);
   ASSERT_EQ(proto.min_robot_distance_size(), 2);
   env::StepInfo back;
-  client::StepInfoFromProto(proto, [](const std::string&) { return std::string_view(); }, &back);
+  client::StepInfoFromProto(
+      proto, [](const std::string&) { return std::string_view(); }, &back);
   EXPECT_EQ(back.min_robot_distance, info.min_robot_distance);
 }
 

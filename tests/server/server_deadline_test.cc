@@ -130,7 +130,8 @@ TEST(ServerDeadline, ClientDeadlineStopsTheSolve) {
   const absl::Status status = client.Observe(request, &response);
   EXPECT_EQ(status.code(), absl::StatusCode::kDeadlineExceeded) << status;
   // The server's work stops at its next iteration, not after the (minutes-long) solve.
-  EXPECT_TRUE(testing::WaitFor([&] { return server->server->stats().in_flight == 0; }, std::chrono::milliseconds(1500)));
+  EXPECT_TRUE(
+      testing::WaitFor([&] { return server->server->stats().in_flight == 0; }, std::chrono::milliseconds(1500)));
   std::printf("client deadline 1 s: the server was idle again after %.2f s\n", SecondsSince(start));
   EXPECT_LE(SecondsSince(start), 2.5);
 }
@@ -158,8 +159,8 @@ TEST(ServerDeadline, ShutdownStopsALongObserveWithinTheGrace) {
 // about the grace.
 TEST(ServerDeadline, SigtermDuringALongObserveExitsWithinTheGrace) {
   testing::ScratchDir dir("atomd-deadline");
-  testing::Child child =
-      testing::Spawn({ATOMD_PATH, "--listen", "127.0.0.1:0", "--workers", "2", "--shutdown-grace", "1"}, dir / "stderr");
+  testing::Child child = testing::Spawn(
+      {ATOMD_PATH, "--listen", "127.0.0.1:0", "--workers", "2", "--shutdown-grace", "1"}, dir / "stderr");
   ASSERT_GT(child.pid, 0);
   const std::string line = testing::LineReader(child.stdout_fd).Next(std::chrono::seconds(20)).value_or("");
   ASSERT_TRUE(absl::StartsWith(line, "atomd listening on ")) << line;

@@ -90,7 +90,8 @@ TEST_F(ServerEnvSpecTest, ASessionFromEnvSpecSceneStartsAtTheScenariosPriors) {
   v1::CreateSessionRequest create;
   create.set_predictor("game_static");
   *create.mutable_scene() = spec.scene();
-  for (int i = 0; i < spec.scene().agents_size(); ++i) create.mutable_config()->mutable_atom()->add_priors()->set_v_max(1.1);
+  for (int i = 0; i < spec.scene().agents_size(); ++i)
+    create.mutable_config()->mutable_atom()->add_priors()->set_v_max(1.1);
   absl::StatusOr<v1::CreateSessionResponse> session = predictors.CreateSession(create);
   ASSERT_TRUE(session.ok()) << session.status();
   v1::ObserveRequest observe;
@@ -117,8 +118,8 @@ TEST_F(ServerEnvSpecTest, BadScenePriorsNameTheirField) {
   *create.mutable_scene() = scene;
   absl::StatusOr<v1::CreateSessionResponse> session = predictors.CreateSession(create);
   EXPECT_EQ(session.status().code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_TRUE(absl::EndsWith(session.status().message(),
-                             "scene.agents[1].belief_prior.v_max: must be finite and > 0 (got -1)"))
+  EXPECT_TRUE(
+      absl::EndsWith(session.status().message(), "scene.agents[1].belief_prior.v_max: must be finite and > 0 (got -1)"))
       << session.status();
 }
 

@@ -37,7 +37,15 @@ std::uint64_t EnvOr(const char* name, std::uint64_t fallback) {
 }
 
 double RandomDouble(Rng& rng) {
-  static const double kEdges[] = {0.0, -0.0, 1.0, -1.0, 0.25, 1e-12, 1e12, 1e308, -1e308,
+  static const double kEdges[] = {0.0,
+                                  -0.0,
+                                  1.0,
+                                  -1.0,
+                                  0.25,
+                                  1e-12,
+                                  1e12,
+                                  1e308,
+                                  -1e308,
                                   std::numeric_limits<double>::quiet_NaN(),
                                   std::numeric_limits<double>::infinity(),
                                   -std::numeric_limits<double>::infinity(),
@@ -47,16 +55,35 @@ double RandomDouble(Rng& rng) {
 }
 
 std::int64_t RandomInt(Rng& rng) {
-  static const std::int64_t kEdges[] = {0, 1, 2, 3, 7, 16, 100, 1000, 1 << 20, -1, -100,
+  static const std::int64_t kEdges[] = {0,
+                                        1,
+                                        2,
+                                        3,
+                                        7,
+                                        16,
+                                        100,
+                                        1000,
+                                        1 << 20,
+                                        -1,
+                                        -100,
                                         std::numeric_limits<std::int32_t>::max(),
                                         std::numeric_limits<std::int64_t>::max()};
   return kEdges[rng() % std::size(kEdges)];
 }
 
 std::string RandomString(Rng& rng) {
-  static const std::string kEdges[] = {"", "x", "atom", "cv", "sf", "game_static", "exchange", "doorway",
-                                       "0123456789abcdef0123456789abcdef", std::string(300, 'a'),
-                                       "agents { name: \"h\" }", "\n\t:{}"};
+  static const std::string kEdges[] = {"",
+                                       "x",
+                                       "atom",
+                                       "cv",
+                                       "sf",
+                                       "game_static",
+                                       "exchange",
+                                       "doorway",
+                                       "0123456789abcdef0123456789abcdef",
+                                       std::string(300, 'a'),
+                                       "agents { name: \"h\" }",
+                                       "\n\t:{}"};
   return kEdges[rng() % std::size(kEdges)];
 }
 
@@ -103,8 +130,9 @@ void SetScalar(Message* m, const FieldDescriptor* f, int index, Rng& rng) {
       // Open (proto3) enums carry unknown numbers through: the server must reject them.
       const int v = rng() % 2 == 0 ? f->enum_type()->value(rng() % f->enum_type()->value_count())->number()
                                    : static_cast<int>(RandomInt(rng) % 1000);
-      add ? r->AddEnumValue(m, f, v)
-          : f->is_repeated() ? r->SetRepeatedEnumValue(m, f, index, v) : r->SetEnumValue(m, f, v);
+      add                ? r->AddEnumValue(m, f, v)
+      : f->is_repeated() ? r->SetRepeatedEnumValue(m, f, index, v)
+                         : r->SetEnumValue(m, f, v);
       break;
     }
     case FieldDescriptor::CPPTYPE_STRING: {
@@ -282,7 +310,8 @@ TEST_F(ServerFuzzTest, MutatedRequestsGetClientErrorsAndTheServerKeepsServing) {
     switch (rng() % 11) {
       case 0: {
         what = "CreateEnv";
-        absl::StatusOr<v1::CreateEnvResponse> r = envs.CreateEnv(Mutated(rng() % 2 ? create_env : create_inline, rng, &sent));
+        absl::StatusOr<v1::CreateEnvResponse> r =
+            envs.CreateEnv(Mutated(rng() % 2 ? create_env : create_inline, rng, &sent));
         status = r.status();
         if (r.ok()) {
           EXPECT_TRUE(envs.CloseEnv(r->env_id()).ok());
@@ -352,14 +381,14 @@ TEST_F(ServerFuzzTest, MutatedRequestsGetClientErrorsAndTheServerKeepsServing) {
       }
     }
     ok += status.ok() ? 1 : 0;
-    ASSERT_TRUE(IsClientError(status.code())) << "seed " << seed << ", iteration " << i << ", " << what << ": " << status << "\nrequest: " << sent;
+    ASSERT_TRUE(IsClientError(status.code()))
+        << "seed " << seed << ", iteration " << i << ", " << what << ": " << status << "\nrequest: " << sent;
     if (!status.ok()) {
       EXPECT_FALSE(status.message().empty()) << what;
     }
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  std::cout << iterations << " mutated requests (seed " << seed << "), " << ok << " accepted, in " << seconds
-            << " s\n";
+  std::cout << iterations << " mutated requests (seed " << seed << "), " << ok << " accepted, in " << seconds << " s\n";
   EXPECT_GT(ok, iterations / 20);  // the mutations are near-valid: some must still pass
   EXPECT_LT(ok, iterations);       // ...and some must be refused
 

@@ -90,8 +90,8 @@ TEST_F(ServerHardeningTest, AnUndeclaredEnumValueIsRefusedNamingTheFieldAndTheVa
     auto context = connection_->NewContext();
     const grpc::Status s = Stub()->CreateEnv(context.get(), request, &response);
     EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << side;
-    EXPECT_TRUE(absl::StrContains(s.error_message(), "scripted_path.side: " + std::to_string(side) +
-                                                         " is not a value of atom.v1.DetourSide"))
+    EXPECT_TRUE(absl::StrContains(
+        s.error_message(), "scripted_path.side: " + std::to_string(side) + " is not a value of atom.v1.DetourSide"))
         << s.error_message();
     EXPECT_TRUE(absl::StrContains(s.error_message(), "DETOUR_SIDE_RIGHT = 2")) << s.error_message();
   }

@@ -68,7 +68,8 @@ TEST(ServerLifecycleTest, IdleEnvsAndSessionsAreReclaimed) {
   EXPECT_EQ(server->server->stats().session_bytes, 0);
   bool env_logged = false, session_logged = false;
   for (const auto& e : server->log.Events("env_reclaimed")) env_logged |= e.value("env_id", "") == idle_env;
-  for (const auto& e : server->log.Events("session_reclaimed")) session_logged |= e.value("session_id", "") == idle_session;
+  for (const auto& e : server->log.Events("session_reclaimed"))
+    session_logged |= e.value("session_id", "") == idle_session;
   EXPECT_TRUE(env_logged);
   EXPECT_TRUE(session_logged);
   for (const auto& e : server->log.Events("env_reclaimed")) EXPECT_NE(e.value("env_id", ""), busy_env);
@@ -98,9 +99,8 @@ TEST(ServerLifecycleTest, GracefulShutdownFinishesTheInFlightCallAndRefusesNewOn
   const std::string session = predictors.CreateSession(CvSession())->session_id();
 
   v1::ObserveResponse in_flight_response;
-  std::future<absl::Status> in_flight = std::async(std::launch::async, [&] {
-    return predictors.Observe(SomeObservation(session), &in_flight_response);
-  });
+  std::future<absl::Status> in_flight =
+      std::async(std::launch::async, [&] { return predictors.Observe(SomeObservation(session), &in_flight_response); });
   ASSERT_TRUE(gate.WaitEntered(1));
   EXPECT_EQ(server->server->stats().in_flight, 1);
 

@@ -21,9 +21,9 @@
 namespace atom {
 namespace {
 
-using ::testing::HasSubstr;
 using client::EnvClient;
 using client::PredictorClient;
+using ::testing::HasSubstr;
 using testing::TestServer;
 
 void ExpectError(const absl::StatusOr<v1::RenderResponse>& r, absl::StatusCode code, std::string_view text) {
@@ -130,7 +130,6 @@ class ServerRenderTest : public testing::SharedServerTest<> {
   v1::EnvSpec spec_;
   v1::Observation obs_;
 };
-
 
 TEST_F(ServerRenderTest, PngAndRgbOfTheCurrentKnot) {
   const std::string id = NewEnv();

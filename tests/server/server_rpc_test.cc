@@ -406,8 +406,8 @@ TEST_F(ServerRpcTest, ReflectionListsTheServices) {
   ASSERT_TRUE(response.Dump(&slices).ok());
   std::string bytes;
   for (const grpc::Slice& s : slices) bytes.append(reinterpret_cast<const char*>(s.begin()), s.size());
-  for (const char* name : {"atom.v1.EnvService", "atom.v1.PredictorService", "atom.v1.PlannerService",
-                           "grpc.health.v1.Health"}) {
+  for (const char* name :
+       {"atom.v1.EnvService", "atom.v1.PredictorService", "atom.v1.PlannerService", "grpc.health.v1.Health"}) {
     EXPECT_TRUE(absl::StrContains(bytes, name)) << name;
   }
 }

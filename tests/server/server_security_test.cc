@@ -85,13 +85,13 @@ class Certificates {
   Certificates() {
     char pattern[] = "/tmp/atom-tls-XXXXXX";
     dir_ = mkdtemp(pattern);
-    ok_ = Run("openssl req -x509 -newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes -days 1 "
-              "-subj /CN=atom-test-ca -keyout ca.key -out ca.pem") &&
-          Issue("server", "/CN=localhost",
-                "subjectAltName=DNS:localhost,IP:127.0.0.1\nextendedKeyUsage=serverAuth\n") &&
-          Issue("client", "/CN=atom-test-client", "extendedKeyUsage=clientAuth\n") &&
-          Run("openssl req -x509 -newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes -days 1 "
-              "-subj /CN=other-ca -keyout other.key -out other.pem");
+    ok_ =
+        Run("openssl req -x509 -newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes -days 1 "
+            "-subj /CN=atom-test-ca -keyout ca.key -out ca.pem") &&
+        Issue("server", "/CN=localhost", "subjectAltName=DNS:localhost,IP:127.0.0.1\nextendedKeyUsage=serverAuth\n") &&
+        Issue("client", "/CN=atom-test-client", "extendedKeyUsage=clientAuth\n") &&
+        Run("openssl req -x509 -newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes -days 1 "
+            "-subj /CN=other-ca -keyout other.key -out other.pem");
   }
   ~Certificates() {
     std::error_code ignored;

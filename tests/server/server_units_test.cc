@@ -55,7 +55,7 @@ TEST(WorkerPoolTest, ConcurrentSubmittersAndAStopRace) {
   std::thread stopper([&] { pool.Stop(); });
   for (std::thread& t : submitters) t.join();
   stopper.join();
-  pool.Stop();  // idempotent
+  pool.Stop();                             // idempotent
   EXPECT_EQ(ran.load(), accepted.load());  // every accepted task ran, none twice
 }
 

@@ -106,8 +106,7 @@ TEST_P(VectorParityTest, RemoteBatchesAreByteIdenticalToInProcess) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(StreamAndMode, VectorParityTest,
-                         ::testing::Combine(::testing::Bool(), ::testing::Bool()));
+INSTANTIATE_TEST_SUITE_P(StreamAndMode, VectorParityTest, ::testing::Combine(::testing::Bool(), ::testing::Bool()));
 
 class VectorServiceTest : public testing::SharedServerTest<> {};
 

@@ -10,12 +10,8 @@
 
 namespace atom::testing {
 
-inline std::string SharedPath(const std::string& relative) {
-  return std::string(ATOM_SHARED_DIR) + "/" + relative;
-}
-inline std::string SourcePath(const std::string& relative) {
-  return std::string(ATOM_SOURCE_DIR) + "/" + relative;
-}
+inline std::string SharedPath(const std::string& relative) { return std::string(ATOM_SHARED_DIR) + "/" + relative; }
+inline std::string SourcePath(const std::string& relative) { return std::string(ATOM_SOURCE_DIR) + "/" + relative; }
 
 inline nlohmann::json LoadJson(const std::string& path) {
   std::ifstream in(path);

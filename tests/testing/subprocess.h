@@ -33,7 +33,7 @@ struct Child {
 };
 
 struct SpawnOptions {
-  bool pipe_stdin = false;            // else the child inherits ours
+  bool pipe_stdin = false;                 // else the child inherits ours
   std::filesystem::path stdout_path = {};  // non-empty: stdout into this file instead of a pipe
 };
 
@@ -48,8 +48,8 @@ inline Child Spawn(const std::vector<std::string>& args, const std::filesystem::
   if (options.stdout_path.empty()) {
     posix_spawn_file_actions_adddup2(&actions, out[1], STDOUT_FILENO);
   } else {
-    posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, options.stdout_path.c_str(),
-                                     O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, options.stdout_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
+                                     0644);
   }
   for (int fd : {in[0], in[1], out[0], out[1]}) {
     if (fd >= 0) posix_spawn_file_actions_addclose(&actions, fd);
