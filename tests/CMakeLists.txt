@@ -101,3 +101,7 @@ add_subdirectory(install)  # the installed package, used by a downstream project
 if(ATOM_BUILD_FUZZ)
   add_subdirectory(fuzz)
 endif()
+
+# Every C++ source is clang-formatted (.clang-format; ./run format rewrites them).
+add_test(NAME format_check COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/lint/format_check.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(format_check PROPERTIES LABELS lint)
