@@ -1,7 +1,8 @@
 // atom-bench's min_dist at the resolution of its collision count (issue 12, item 14): a noisy
-// corridor (human noise_std 0.05, seed 0, predictor atom) has rounds with a robot–human
+// corridor (human noise_std 0.05, seed 0, predictor game_static) has rounds with a robot–human
 // collision (a centre distance < 0.5 m at a physics substep) whose knots never come that
-// close. Such a round's min_dist must be below the collision distance.
+// close (rounds 3 and 7). Such a round's min_dist must be below the collision distance. (With
+// atom the solver of issue 11 avoids the one such collision the earlier solver had, in round 8.)
 #include <unistd.h>
 
 #include <algorithm>
@@ -35,7 +36,7 @@ TEST(BenchMinDistTest, ARoundWithACollisionHasAMinDistBelowTheCollisionDistance)
   ASSERT_EQ(env::LoadScenario(path)->rounds[7].humans[0].noise_std, 0.05);
   ExperimentConfig config;
   config.scenarios = {path};
-  config.predictors = {"atom"};
+  config.predictors = {"game_static"};
   absl::StatusOr<std::vector<RunResult>> runs = RunExperiment(config, {});
   std::filesystem::remove(path);
   ASSERT_TRUE(runs.ok()) << runs.status();
