@@ -25,6 +25,8 @@ COPY server server
 COPY clients clients
 COPY bench bench
 COPY tests tests
+# the CMake package template (configure_package_config_file runs at configure time)
+COPY deploy/cmake deploy/cmake
 RUN cmake --preset release \
  && cmake --build --preset release --target atomd atom-health atom-bench
 
