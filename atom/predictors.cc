@@ -1,6 +1,7 @@
 #include "atom/predictors.h"
 
 #include <algorithm>
+#include <utility>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
@@ -39,33 +40,29 @@ std::int64_t LightSessionBytes(const SceneSpec& scene, const PredictorConfig&) {
   return (64 << 10) + 64 * n * n * (scene.horizon + 1);
 }
 
+// atom and game_static: the same game, with θ filtered online (kAdapt) or frozen at its prior.
+template <bool kAdapt>
+PredictorEntry GameEntry(std::string kind, std::string summary) {
+  return {
+      .kind = std::move(kind),
+      .summary = std::move(summary),
+      .has_theta = true,
+      .adapts_theta = kAdapt,
+      .robot_is_belief = true,
+      .goal_driven = true,
+      .make = [](const SceneSpec& s,
+                 const PredictorConfig& c) { return Upcast(AtomPredictor::Create(s, GameParams(c, kAdapt))); },
+      .session_bytes = [](const SceneSpec& s, const PredictorConfig& c) { return GameSessionBytes(s, c, kAdapt); },
+      .observe_cost = [](const SceneSpec& s,
+                         const PredictorConfig& c) { return EstimateAtomObserveCost(s, GameParams(c, kAdapt)); },
+  };
+}
+
 std::vector<PredictorEntry> MakeRegistry() {
   std::vector<PredictorEntry> r;
-  r.push_back({
-      .kind = "atom",
-      .summary = "AToM: the human's game with theta = [max speed, preferred distance] filtered by a UKF",
-      .has_theta = true,
-      .adapts_theta = true,
-      .robot_is_belief = true,
-      .goal_driven = true,
-      .make = [](const SceneSpec& s,
-                 const PredictorConfig& c) { return Upcast(AtomPredictor::Create(s, GameParams(c, true))); },
-      .session_bytes = [](const SceneSpec& s, const PredictorConfig& c) { return GameSessionBytes(s, c, true); },
-      .observe_cost = [](const SceneSpec& s,
-                         const PredictorConfig& c) { return EstimateAtomObserveCost(s, GameParams(c, true)); },
-  });
-  r.push_back({
-      .kind = "game_static",
-      .summary = "the same game with theta frozen at its prior (the ablation)",
-      .has_theta = true,
-      .robot_is_belief = true,
-      .goal_driven = true,
-      .make = [](const SceneSpec& s,
-                 const PredictorConfig& c) { return Upcast(AtomPredictor::Create(s, GameParams(c, false))); },
-      .session_bytes = [](const SceneSpec& s, const PredictorConfig& c) { return GameSessionBytes(s, c, false); },
-      .observe_cost = [](const SceneSpec& s,
-                         const PredictorConfig& c) { return EstimateAtomObserveCost(s, GameParams(c, false)); },
-  });
+  r.push_back(
+      GameEntry<true>("atom", "AToM: the human's game with theta = [max speed, preferred distance] filtered by a UKF"));
+  r.push_back(GameEntry<false>("game_static", "the same game with theta frozen at its prior (the ablation)"));
   r.push_back({
       .kind = "cv",
       .summary = "constant velocity",
