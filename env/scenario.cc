@@ -23,6 +23,21 @@ constexpr int kMaxStepLimit = 1000000;
 bool Finite(double x) { return std::isfinite(x); }
 bool Finite(const Vec2& v) { return std::isfinite(v.x()) && std::isfinite(v.y()); }
 
+// Box2D computes in float: a coordinate beyond float's range is inf there, and one beyond ±1e6 m
+// (the predictors' bound too) has float steps of 6 cm or more, which can weld a wall's vertices.
+constexpr double kMaxCoordinate = 1e6;  // m
+constexpr char kOnMapReason[] = "must be finite and within ±1e6 m";
+bool OnMap(const Vec2& v) {
+  return Finite(v) && std::abs(v.x()) <= kMaxCoordinate && std::abs(v.y()) <= kMaxCoordinate;
+}
+
+// A polygon as Box2D receives it: its vertices rounded to float.
+Polygon AsFloats(const Polygon& p) {
+  Polygon q = p;
+  for (Vec2& v : q.vertices) v = Vec2(static_cast<float>(v.x()), static_cast<float>(v.y()));
+  return q;
+}
+
 std::string Fmt(const Vec2& v) { return absl::StrFormat("(%g, %g)", v.x(), v.y()); }
 
 std::string WallLabel(const ScenarioSpec& spec, int w) {
@@ -230,7 +245,9 @@ std::optional<FieldError> FindScenarioError(const ScenarioSpec& spec) {
   if (spec.physics_substeps < 1 || spec.physics_substeps > kMaxSubsteps) {
     return Err("physics_substeps", absl::StrCat(spec.physics_substeps, " must be in [1, ", kMaxSubsteps, "]"));
   }
-  if (!Finite(spec.bounds.min) || !Finite(spec.bounds.max)) return Err("bounds", "coordinates must be finite");
+  if (!OnMap(spec.bounds.min) || !OnMap(spec.bounds.max)) {
+    return Err("bounds", absl::StrCat("coordinates ", kOnMapReason));
+  }
   if (!(spec.bounds.min.x() < spec.bounds.max.x() && spec.bounds.min.y() < spec.bounds.max.y())) {
     return Err("bounds", absl::StrCat("min ", Fmt(spec.bounds.min), " must be < max ", Fmt(spec.bounds.max),
                                       " in x and y (is the bounds field missing?)"));
@@ -247,15 +264,17 @@ std::optional<FieldError> FindScenarioError(const ScenarioSpec& spec) {
         return Err(f + ".polygon", absl::StrCat(n, " vertices; a polygon needs 3..", kMaxWallVertices));
       }
       for (const Vec2& v : poly->vertices) {
-        if (!Finite(v)) return Err(f + ".polygon", "vertices must be finite");
+        if (!OnMap(v)) return Err(f + ".polygon", absl::StrCat("vertices ", kOnMapReason));
       }
-      if (!IsConvexCcw(*poly)) {
+      // Checked as Box2D will see it, in float.
+      const Polygon as_floats = AsFloats(*poly);
+      if (!IsConvexCcw(as_floats)) {
         return Err(f + ".polygon", "vertices must form a convex polygon in counter-clockwise order");
       }
       // Box2D welds vertices closer than half its linear slop (2.5 mm) and aborts the process
       // on a hull that collapses: every edge must be longer than that, with a margin.
       for (int k = 0; k < n; ++k) {
-        const double edge = (poly->vertices[(k + 1) % n] - poly->vertices[k]).norm();
+        const double edge = (as_floats.vertices[(k + 1) % n] - as_floats.vertices[k]).norm();
         if (edge < kMinWallEdge) {
           return Err(f + ".polygon", absl::StrCat("edge ", k, " is ", edge, " m long; walls need edges of at least ",
                                                   kMinWallEdge, " m (a box at least that wide and high)"));
@@ -263,7 +282,7 @@ std::optional<FieldError> FindScenarioError(const ScenarioSpec& spec) {
       }
     } else {
       const Segment& s = std::get<Segment>(spec.walls[w].shape);
-      if (!Finite(s.a) || !Finite(s.b)) return Err(f + ".segment", "end points must be finite");
+      if (!OnMap(s.a) || !OnMap(s.b)) return Err(f + ".segment", absl::StrCat("end points ", kOnMapReason));
       if ((s.a - s.b).norm() < 1e-6) return Err(f + ".segment", "end points must differ");
     }
   }
@@ -303,8 +322,8 @@ std::optional<FieldError> FindScenarioError(const ScenarioSpec& spec) {
       if (a.max_speed <= 0.0) return Err(f + ".max_speed", "the robot needs a speed cap > 0");
       if (auto e = CheckSubstepSpeed(spec, f + ".max_speed", a.max_speed, "the robot")) return e;
     }
-    if (!Finite(a.start)) return Err(f + ".start", "must be finite");
-    if (!Finite(a.goal)) return Err(f + ".goal", "must be finite");
+    if (!OnMap(a.start)) return Err(f + ".start", kOnMapReason);
+    if (!OnMap(a.goal)) return Err(f + ".goal", kOnMapReason);
     if (!Finite(a.initial_velocity)) return Err(f + ".initial_velocity", "must be finite");
     if (auto e = CheckPointAgainstWalls(spec, f + ".start", a.start, a.radius)) return e;
     if (auto e = CheckPointAgainstWalls(spec, f + ".goal", a.goal, a.radius)) return e;

@@ -310,6 +310,28 @@ TEST(ScenarioTest, WallsTooThinForBox2dAndPathsOfTooManyStepsAreRefused) {
   EXPECT_TRUE(ParseScenarioText(Replace("max { x: 2 y: 1 }", "max { x: 1.01 y: 1 }"), "t.textproto").ok());
 }
 
+// Found by fuzzing (tests/fuzz/crashes/scenario-box2d-float-overflow): a wall box reaching
+// x = 7.3e223 m passed validation, was inf in Box2D's floats and made it abort at Reset.
+TEST(ScenarioTest, CoordinatesBeyondAMillionMetresAreRefused) {
+  absl::StatusOr<ScenarioSpec> far_wall =
+      ParseScenarioText(Replace("max { x: 2 y: 1 }", "max { x: 7.3e223 y: 1 }"), "t.textproto");
+  ASSERT_FALSE(far_wall.ok());
+  EXPECT_TRUE(absl::StrContains(far_wall.status().message(), "walls[0].polygon: vertices must be finite and within"))
+      << far_wall.status();
+  absl::StatusOr<ScenarioSpec> valid = ParseScenarioText(kValid, "t.textproto");
+  ASSERT_TRUE(valid.ok()) << valid.status();
+  ScenarioSpec spec = *valid;
+  spec.agents[0].goal = Vec2(2e6, 0.0);
+  const std::optional<FieldError> far_goal = FindScenarioError(spec);
+  ASSERT_TRUE(far_goal.has_value());
+  EXPECT_EQ(far_goal->field, "agents[0].goal");
+  EXPECT_EQ(far_goal->reason, "must be finite and within ±1e6 m");
+  spec.agents[0].goal = Vec2(9e5, 0.0);  // within ±1e6 m: the error left is the map's bounds
+  const std::optional<FieldError> near_goal = FindScenarioError(spec);
+  ASSERT_TRUE(near_goal.has_value());
+  EXPECT_TRUE(absl::StrContains(near_goal->reason, "outside the map bounds")) << near_goal->reason;
+}
+
 TEST(ScenarioTest, NeverCrashesOnGarbage) {
   const std::string inputs[] = {"",          "\x01\x02\xff", "{{{{",    "agents { agents { } }",
                                 "rounds: 3", "dt: 1e400",    "dt: nan", "bounds { min { x: inf } }"};
