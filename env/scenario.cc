@@ -15,7 +15,8 @@ namespace {
 // Box2D 2.4's b2_maxTranslation: a body never moves more than this in one b2World::Step.
 constexpr double kBox2dMaxTranslation = 2.0;
 constexpr int kMaxSubsteps = 1000;
-constexpr double kMinWallEdge = 0.01;  // m
+constexpr double kMinWallEdge = 0.01;        // m
+constexpr double kMinFloatWallEdge = 0.005;  // m, twice Box2D's weld distance
 constexpr int kMaxBasePoints = 10000;
 constexpr int kMaxWaitSteps = 100000;
 constexpr int kMaxStepLimit = 1000000;
@@ -272,12 +273,19 @@ std::optional<FieldError> FindScenarioError(const ScenarioSpec& spec) {
         return Err(f + ".polygon", "vertices must form a convex polygon in counter-clockwise order");
       }
       // Box2D welds vertices closer than half its linear slop (2.5 mm) and aborts the process
-      // on a hull that collapses: every edge must be longer than that, with a margin.
+      // on a hull that collapses: every edge must be longer than that, with a margin, also
+      // after rounding to float.
       for (int k = 0; k < n; ++k) {
-        const double edge = (as_floats.vertices[(k + 1) % n] - as_floats.vertices[k]).norm();
+        const double edge = (poly->vertices[(k + 1) % n] - poly->vertices[k]).norm();
         if (edge < kMinWallEdge) {
           return Err(f + ".polygon", absl::StrCat("edge ", k, " is ", edge, " m long; walls need edges of at least ",
                                                   kMinWallEdge, " m (a box at least that wide and high)"));
+        }
+        const double float_edge = (as_floats.vertices[(k + 1) % n] - as_floats.vertices[k]).norm();
+        if (float_edge < kMinFloatWallEdge) {
+          return Err(f + ".polygon", absl::StrCat("edge ", k, " is ", float_edge, " m long in Box2D's float ",
+                                                  "precision at these coordinates; it needs at least ",
+                                                  kMinFloatWallEdge, " m (move the map nearer the origin)"));
         }
       }
     } else {
