@@ -435,7 +435,9 @@ TEST(ServerStreamsTest, StreamsBeyondMaxStreamsAreResourceExhausted) {
     contexts.push_back(connection->NewContext());
     streams.push_back(stub->StepStream(contexts.back().get()));
   }
-  ASSERT_TRUE(testing::WaitFor([&] { return server->log.Events("rpc_error").empty(); }));
+  // The server opens streams asynchronously: the third must come after both are open there.
+  ASSERT_TRUE(testing::WaitFor([&] { return server->server->stats().streams == 2; }));
+  ASSERT_TRUE(server->log.Events("rpc_error").empty());
   auto context = connection->NewContext();
   auto third = stub->StepStream(context.get());
   third->WritesDone();
