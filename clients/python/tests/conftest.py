@@ -19,6 +19,13 @@ if str(PYTHON_DIR) not in sys.path:
 from atom_gym.local_server import LocalServer  # noqa: E402
 
 
+# How long a test waits for atomd to exit on SIGTERM before it kills it: beyond atomd's own bound,
+# --shutdown-grace (30 s by default), so that a kill means a shutdown that broke its bound.
+# (Measured: with no call in flight, every gRPC Python channel still open to atomd holds its exit
+# about 1-5 s, up to the grace: 20 of them, 20 s; an open question, noted on issue 14.)
+STOP_GRACE_S = 40.0
+
+
 def atomd_path():
     path = os.environ.get("ATOM_GYM_ATOMD", str(REPO_ROOT / "build" / "release" / "bin" / "atomd"))
     if not os.access(path, os.X_OK):
@@ -32,7 +39,7 @@ def server():
     local = LocalServer(atomd_path(), ["--workers", "2"])
     local.start()
     yield local
-    status = local.stop()
+    status = local.stop(STOP_GRACE_S)
     assert status == 0, f"atomd exited with {status} on SIGTERM"
 
 

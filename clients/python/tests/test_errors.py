@@ -10,7 +10,7 @@ import atom_gym
 from atom_gym import errors
 from atom_gym.connection import Connection
 from atom_gym.local_server import LocalServer
-from conftest import atomd_path
+from conftest import STOP_GRACE_S, atomd_path
 
 
 def test_bad_action_raises_the_servers_invalid_argument(env):
@@ -89,7 +89,7 @@ def token_server(tmp_path_factory):
     server = LocalServer(atomd_path(), ["--auth-token-file", str(token_file)], token="s3cret-token")
     server.start()
     yield server
-    assert server.stop() == 0
+    assert server.stop(STOP_GRACE_S) == 0
 
 
 def test_token_auth(token_server):

@@ -13,7 +13,7 @@ import atom_gym
 from atom_gym import _proto
 from atom_gym.connection import Connection
 from atom_gym.local_server import LocalServer
-from conftest import atomd_path
+from conftest import STOP_GRACE_S, atomd_path
 
 
 class _LoseFirstReplies(grpc.UnaryUnaryClientInterceptor):
@@ -100,4 +100,4 @@ def test_a_create_whose_reply_was_lost_returns_the_same_env():
             # The one env is closed: its slot is free again.
             atom_gym.AtomEnv(conn, "corridor").close()
     finally:
-        assert local.stop() == 0
+        assert local.stop(STOP_GRACE_S) == 0

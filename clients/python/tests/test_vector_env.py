@@ -14,7 +14,7 @@ import pytest
 import atom_gym
 from atom_gym import AtomEnv, AtomVectorEnv
 from atom_gym.local_server import LocalServer
-from conftest import atomd_path
+from conftest import STOP_GRACE_S, atomd_path
 
 PYTHON_DIR = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 INFO_KEYS = ("round", "step", "collisions", "reached_goal", "autoreset")
@@ -34,7 +34,7 @@ def second_server():
     local = LocalServer(atomd_path(), ["--workers", "2"])
     local.start()
     yield local
-    assert local.stop() == 0
+    assert local.stop(STOP_GRACE_S) == 0
 
 
 def policy(obs, spec, rng):
