@@ -86,7 +86,7 @@ int RunDatasetMode(const std::string& data_dir, const std::string& predictors_ar
 
   std::vector<dataset::SceneMetrics> rows;
   for (const std::string& p : predictors) {
-    const PredictorEntry& entry = **FindPredictor(p);  // main() checked the names
+    const PredictorEntry& entry = **FindPredictor(p);  // a known kind: MakePredictor accepted it above
     const bool goal_driven = entry.goal_driven;
     const std::vector<dataset::GoalSource> sources = goal_driven ? goals : std::vector{dataset::GoalSource::kNone};
     for (dataset::GoalSource goal : sources) {

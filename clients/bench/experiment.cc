@@ -8,6 +8,7 @@
 #include <variant>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
 #include "clients/bench/policies.h"
 #include "env/scenario_loader.h"
 
@@ -102,11 +103,9 @@ absl::StatusOr<std::vector<RunResult>> RunExperiment(const ExperimentConfig& con
   }
   if (config.predictors.empty()) return absl::InvalidArgumentError("--predictors: none given");
   for (const std::string& p : config.predictors) {
-    bool known = p == "none";
-    for (const std::string& k : PredictorKinds()) known |= p == k;
-    if (!known) {
-      return absl::InvalidArgumentError(
-          absl::StrCat("--predictors: unknown predictor '", p, "' (atom, game_static, cv, sf, none)"));
+    if (p != "none" && !FindPredictor(p).ok()) {
+      return absl::InvalidArgumentError(absl::StrCat("--predictors: unknown predictor '", p, "' (",
+                                                     absl::StrJoin(PredictorKinds(), ", "), ", none)"));
     }
     if (p == "none" && PolicyNeedsPredictor(config.planner)) {
       return absl::InvalidArgumentError(
