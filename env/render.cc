@@ -414,179 +414,223 @@ std::string LabelText(const RenderFrame& f) {
   return out;
 }
 
-void Draw(const RenderScene& scene, const RenderFrame& frame, const RenderOptions& o, const RenderTransform& t,
-          cairo_t* cr) {
-  Painter p(cr, t);
-  const double u = p.unit();
-  const RenderPalette& pal = o.palette;
-  const std::vector<Rgb> colors = AgentColors(scene, pal);
-  const int n = static_cast<int>(scene.agents.size());
+// Draws one frame, back to front: background, grid, bounds, walls, goals, trails, predictions,
+// agents, names, label. Each layer is one method; the painter's state (line cap, dash) is
+// restored by the layer that changes it.
+class FrameDrawer {
+ public:
+  FrameDrawer(const RenderScene& scene, const RenderFrame& frame, const RenderOptions& o, const RenderTransform& t,
+              cairo_t* cr)
+      : scene_(scene),
+        frame_(frame),
+        o_(o),
+        pal_(o.palette),
+        t_(t),
+        cr_(cr),
+        p_(cr, t),
+        u_(p_.unit()),
+        colors_(AgentColors(scene, o.palette)),
+        n_(static_cast<int>(scene.agents.size())) {
+    const Box& b = scene.bounds;
+    bmin_ = p_.Px(Vec2(b.min.x(), b.max.y()));  // top-left
+    bmax_ = p_.Px(Vec2(b.max.x(), b.min.y()));  // bottom-right
+  }
 
-  cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
-  cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
-  cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
-  {
+  void DrawAll() {
+    SetUpPen();
+    DrawBackground();
+    if (o_.draw_grid) DrawGrid();
+    DrawBounds();
+    DrawWalls();
+    if (o_.draw_goals) DrawGoals();
+    if (o_.draw_trails && !frame_.trails.empty()) DrawTrails();
+    if (o_.draw_predictions && !frame_.predictions.empty()) DrawPredictions();
+    DrawAgents();
+    if (o_.draw_names) DrawNames();
+    if (o_.draw_label) DrawLabel();
+  }
+
+ private:
+  void SetUpPen() {
+    cairo_set_line_join(cr_, CAIRO_LINE_JOIN_ROUND);
+    cairo_set_line_cap(cr_, CAIRO_LINE_CAP_ROUND);
+    cairo_select_font_face(cr_, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
     // Fixed font rendering, independent of the desktop's fontconfig preferences.
     cairo_font_options_t* fo = cairo_font_options_create();
     cairo_font_options_set_antialias(fo, CAIRO_ANTIALIAS_GRAY);
     cairo_font_options_set_hint_style(fo, CAIRO_HINT_STYLE_NONE);
     cairo_font_options_set_hint_metrics(fo, CAIRO_HINT_METRICS_OFF);
-    cairo_set_font_options(cr, fo);
+    cairo_set_font_options(cr_, fo);
     cairo_font_options_destroy(fo);
   }
 
-  // Background.
-  p.SetColor(pal.background);
-  cairo_paint(cr);
+  void DrawBackground() {
+    p_.SetColor(pal_.background);
+    cairo_paint(cr_);
+  }
 
-  // Grid: 1 m, coarsened ×10 until the lines are ≥ 8 px apart; crisp 1-px lines.
-  const Box& b = scene.bounds;
-  const Vec2 bmin = p.Px(Vec2(b.min.x(), b.max.y())),
-             bmax = p.Px(Vec2(b.max.x(), b.min.y()));  // top-left, bottom-right
-  if (o.draw_grid) {
+  // 1 m, coarsened ×10 until the lines are ≥ 8 px apart; crisp 1-px lines.
+  void DrawGrid() {
+    const Box& b = scene_.bounds;
     double spacing = 1.0;
-    while (spacing * t.scale < 8.0) spacing *= 10.0;
-    cairo_new_path(cr);
+    while (spacing * t_.scale < 8.0) spacing *= 10.0;
+    cairo_new_path(cr_);
     // At most ~side/8 lines per axis; the cap only guards against rounding.
     constexpr int kMaxGridLines = kMaxRenderSide;
     const double kx0 = std::ceil(b.min.x() / spacing), ky0 = std::ceil(b.min.y() / spacing);
     for (int k = 0; k < kMaxGridLines && (kx0 + k) * spacing <= b.max.x(); ++k) {
-      const double x = std::floor(p.Px(Vec2((kx0 + k) * spacing, 0)).x()) + 0.5;
-      cairo_move_to(cr, x, bmin.y());
-      cairo_line_to(cr, x, bmax.y());
+      const double x = std::floor(p_.Px(Vec2((kx0 + k) * spacing, 0)).x()) + 0.5;
+      cairo_move_to(cr_, x, bmin_.y());
+      cairo_line_to(cr_, x, bmax_.y());
     }
     for (int k = 0; k < kMaxGridLines && (ky0 + k) * spacing <= b.max.y(); ++k) {
-      const double y = std::floor(p.Px(Vec2(0, (ky0 + k) * spacing)).y()) + 0.5;
-      cairo_move_to(cr, bmin.x(), y);
-      cairo_line_to(cr, bmax.x(), y);
+      const double y = std::floor(p_.Px(Vec2(0, (ky0 + k) * spacing)).y()) + 0.5;
+      cairo_move_to(cr_, bmin_.x(), y);
+      cairo_line_to(cr_, bmax_.x(), y);
     }
-    cairo_set_line_cap(cr, CAIRO_LINE_CAP_BUTT);
-    cairo_set_line_width(cr, 1.0);
-    p.SetColor(pal.grid);
-    cairo_stroke(cr);
-    cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
+    cairo_set_line_cap(cr_, CAIRO_LINE_CAP_BUTT);
+    cairo_set_line_width(cr_, 1.0);
+    p_.SetColor(pal_.grid);
+    cairo_stroke(cr_);
+    cairo_set_line_cap(cr_, CAIRO_LINE_CAP_ROUND);
   }
 
-  // Bounds.
-  cairo_new_path(cr);
-  cairo_rectangle(cr, bmin.x(), bmin.y(), bmax.x() - bmin.x(), bmax.y() - bmin.y());
-  cairo_set_line_width(cr, 1.5 * u);
-  p.SetColor(pal.bounds);
-  cairo_stroke(cr);
-
-  // Walls.
-  p.SetColor(pal.wall);
-  for (const Polygon& poly : scene.walls.polygons) {
-    std::vector<Vec2> px;
-    px.reserve(poly.vertices.size());
-    for (const Vec2& v : poly.vertices) px.push_back(p.Px(v));
-    p.FillPolygon(px);
+  void DrawBounds() {
+    cairo_new_path(cr_);
+    cairo_rectangle(cr_, bmin_.x(), bmin_.y(), bmax_.x() - bmin_.x(), bmax_.y() - bmin_.y());
+    cairo_set_line_width(cr_, 1.5 * u_);
+    p_.SetColor(pal_.bounds);
+    cairo_stroke(cr_);
   }
-  for (const Segment& s : scene.walls.segments) p.StrokePolyline({p.Px(s.a), p.Px(s.b)}, 3.0 * u);
 
-  // Goals.
-  if (o.draw_goals) {
-    cairo_set_line_width(cr, 2.0 * u);
-    for (int i = 0; i < n; ++i) {
-      const Vec2 g = p.Px(scene.agents[i].goal);
-      const double h = std::max(0.5 * scene.agents[i].radius * t.scale, 4.0 * u);
-      if (!p.Visible(g, 2 * h)) continue;
-      cairo_new_path(cr);
-      cairo_move_to(cr, g.x() - h, g.y() - h);
-      cairo_line_to(cr, g.x() + h, g.y() + h);
-      cairo_move_to(cr, g.x() - h, g.y() + h);
-      cairo_line_to(cr, g.x() + h, g.y() - h);
-      p.SetColor(colors[i]);
-      cairo_stroke(cr);
+  void DrawWalls() {
+    p_.SetColor(pal_.wall);
+    for (const Polygon& poly : scene_.walls.polygons) {
+      std::vector<Vec2> px;
+      px.reserve(poly.vertices.size());
+      for (const Vec2& v : poly.vertices) px.push_back(p_.Px(v));
+      p_.FillPolygon(px);
+    }
+    for (const Segment& s : scene_.walls.segments) p_.StrokePolyline({p_.Px(s.a), p_.Px(s.b)}, 3.0 * u_);
+  }
+
+  // A cross at each goal.
+  void DrawGoals() {
+    cairo_set_line_width(cr_, 2.0 * u_);
+    for (int i = 0; i < n_; ++i) {
+      const Vec2 g = p_.Px(scene_.agents[i].goal);
+      const double h = std::max(0.5 * scene_.agents[i].radius * t_.scale, 4.0 * u_);
+      if (!p_.Visible(g, 2 * h)) continue;
+      cairo_new_path(cr_);
+      cairo_move_to(cr_, g.x() - h, g.y() - h);
+      cairo_line_to(cr_, g.x() + h, g.y() + h);
+      cairo_move_to(cr_, g.x() - h, g.y() + h);
+      cairo_line_to(cr_, g.x() + h, g.y() - h);
+      p_.SetColor(colors_[i]);
+      cairo_stroke(cr_);
     }
   }
 
-  // Trails.
-  if (o.draw_trails && !frame.trails.empty()) {
-    for (int i = 0; i < n; ++i) {
-      const Path2& trail = frame.trails[i];
+  // The last trail_length positions (all if 0), up to the current one.
+  void DrawTrails() {
+    for (int i = 0; i < n_; ++i) {
+      const Path2& trail = frame_.trails[i];
       if (trail.empty()) continue;
       size_t first = 0;
-      if (o.trail_length > 0 && trail.size() > static_cast<size_t>(o.trail_length))
-        first = trail.size() - o.trail_length;
+      if (o_.trail_length > 0 && trail.size() > static_cast<size_t>(o_.trail_length))
+        first = trail.size() - o_.trail_length;
       std::vector<Vec2> px;
       px.reserve(trail.size() - first + 1);
-      for (size_t k = first; k < trail.size(); ++k) px.push_back(p.Px(trail[k]));
-      px.push_back(p.Px(frame.positions[i]));
-      p.SetColor(colors[i], 0.45);
-      p.StrokePolyline(px, 2.0 * u);
+      for (size_t k = first; k < trail.size(); ++k) px.push_back(p_.Px(trail[k]));
+      px.push_back(p_.Px(frame_.positions[i]));
+      p_.SetColor(colors_[i], 0.45);
+      p_.StrokePolyline(px, 2.0 * u_);
     }
   }
 
-  // Predictions: humans solid with filled knots; the human-predicted robot dashed, hollow knots.
-  if (o.draw_predictions && !frame.predictions.empty()) {
-    for (int i = 0; i < n; ++i) {
-      const Path2& path = frame.predictions[i];
+  // Humans solid with filled knots; the human-predicted robot dashed, hollow knots.
+  void DrawPredictions() {
+    for (int i = 0; i < n_; ++i) {
+      const Path2& path = frame_.predictions[i];
       if (path.empty()) continue;
-      const bool robot = scene.agents[i].kind == AgentKind::kRobot;
+      const bool robot = scene_.agents[i].kind == AgentKind::kRobot;
       std::vector<Vec2> px;
       px.reserve(path.size());
-      for (const Vec2& q : path) px.push_back(p.Px(q));
-      p.SetColor(colors[i], 0.9);
+      for (const Vec2& q : path) px.push_back(p_.Px(q));
+      p_.SetColor(colors_[i], 0.9);
       if (robot) {
-        const double dash[] = {6.0 * u, 4.0 * u};
-        cairo_set_dash(cr, dash, 2, 0.0);
-        cairo_set_line_cap(cr, CAIRO_LINE_CAP_BUTT);
+        const double dash[] = {6.0 * u_, 4.0 * u_};
+        cairo_set_dash(cr_, dash, 2, 0.0);
+        cairo_set_line_cap(cr_, CAIRO_LINE_CAP_BUTT);
       }
-      p.StrokePolyline(px, 2.0 * u);
-      cairo_set_dash(cr, nullptr, 0, 0.0);
-      cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
-      for (size_t k = 1; k < px.size(); ++k) {
-        if (robot) {
-          if (!p.AddCircle(px[k], 3.0 * u)) continue;
-          p.SetColor(pal.background);
-          cairo_fill_preserve(cr);
-          p.SetColor(colors[i]);
-          cairo_set_line_width(cr, 1.5 * u);
-          cairo_stroke(cr);
-        } else {
-          if (!p.AddCircle(px[k], 2.5 * u)) continue;
-          p.SetColor(colors[i]);
-          cairo_fill(cr);
-        }
-      }
+      p_.StrokePolyline(px, 2.0 * u_);
+      cairo_set_dash(cr_, nullptr, 0, 0.0);
+      cairo_set_line_cap(cr_, CAIRO_LINE_CAP_ROUND);
+      for (size_t k = 1; k < px.size(); ++k) DrawKnot(px[k], colors_[i], robot);
     }
   }
 
-  // Agents.
-  for (int i = 0; i < n; ++i) {
-    const Vec2 c = p.Px(frame.positions[i]);
-    const double r = scene.agents[i].radius * t.scale;
-    if (!p.AddCircle(c, r)) continue;
-    p.SetColor(colors[i]);
-    cairo_fill_preserve(cr);
-    const double outline = std::min(1.5 * u, 0.3 * r);
-    cairo_set_line_width(cr, outline);
-    p.SetColor(Darker(colors[i]));
-    // Stroke inside the circle so the centre pixels keep the fill colour.
-    cairo_new_path(cr);
-    cairo_arc(cr, c.x(), c.y(), std::max(r - 0.5 * outline, 0.0), 0.0, 2.0 * std::numbers::pi);
-    cairo_close_path(cr);
-    cairo_stroke(cr);
-  }
-  // Names on top of every circle.
-  if (o.draw_names) {
-    for (int i = 0; i < n; ++i) {
-      const Vec2 c = p.Px(frame.positions[i]);
-      const double r = scene.agents[i].radius * t.scale;
-      if (!p.Visible(c, r + 200.0 * u)) continue;
-      p.Text(scene.agents[i].name, Vec2(c.x(), c.y() - r - 4.0 * u), 11.0 * u, /*centered=*/true, pal.text,
-             /*backdrop=*/false, pal.background);
+  void DrawKnot(const Vec2& c, const Rgb& color, bool hollow) {
+    if (hollow) {
+      if (!p_.AddCircle(c, 3.0 * u_)) return;
+      p_.SetColor(pal_.background);
+      cairo_fill_preserve(cr_);
+      p_.SetColor(color);
+      cairo_set_line_width(cr_, 1.5 * u_);
+      cairo_stroke(cr_);
+    } else {
+      if (!p_.AddCircle(c, 2.5 * u_)) return;
+      p_.SetColor(color);
+      cairo_fill(cr_);
     }
   }
 
-  // Label.
-  if (o.draw_label) {
-    const std::string label = LabelText(frame);
-    p.Text(label, Vec2(8.0 * u, 8.0 * u + 13.0 * u), 13.0 * u, /*centered=*/false, pal.text, /*backdrop=*/true,
-           pal.background);
+  void DrawAgents() {
+    for (int i = 0; i < n_; ++i) {
+      const Vec2 c = p_.Px(frame_.positions[i]);
+      const double r = scene_.agents[i].radius * t_.scale;
+      if (!p_.AddCircle(c, r)) continue;
+      p_.SetColor(colors_[i]);
+      cairo_fill_preserve(cr_);
+      const double outline = std::min(1.5 * u_, 0.3 * r);
+      cairo_set_line_width(cr_, outline);
+      p_.SetColor(Darker(colors_[i]));
+      // Stroke inside the circle so the centre pixels keep the fill colour.
+      cairo_new_path(cr_);
+      cairo_arc(cr_, c.x(), c.y(), std::max(r - 0.5 * outline, 0.0), 0.0, 2.0 * std::numbers::pi);
+      cairo_close_path(cr_);
+      cairo_stroke(cr_);
+    }
   }
-}
+
+  // Names above the circles, after all of them, so no circle covers a name.
+  void DrawNames() {
+    for (int i = 0; i < n_; ++i) {
+      const Vec2 c = p_.Px(frame_.positions[i]);
+      const double r = scene_.agents[i].radius * t_.scale;
+      if (!p_.Visible(c, r + 200.0 * u_)) continue;
+      p_.Text(scene_.agents[i].name, Vec2(c.x(), c.y() - r - 4.0 * u_), 11.0 * u_, /*centered=*/true, pal_.text,
+              /*backdrop=*/false, pal_.background);
+    }
+  }
+
+  void DrawLabel() {
+    p_.Text(LabelText(frame_), Vec2(8.0 * u_, 8.0 * u_ + 13.0 * u_), 13.0 * u_, /*centered=*/false, pal_.text,
+            /*backdrop=*/true, pal_.background);
+  }
+
+  const RenderScene& scene_;
+  const RenderFrame& frame_;
+  const RenderOptions& o_;
+  const RenderPalette& pal_;
+  const RenderTransform& t_;
+  cairo_t* cr_;
+  Painter p_;
+  const double u_;
+  const std::vector<Rgb> colors_;
+  const int n_;
+  Vec2 bmin_, bmax_;
+};
 
 // Renders into a new RGB24 image surface.
 absl::StatusOr<SurfacePtr> RenderSurface(const RenderScene& scene, const RenderFrame& frame, const RenderOptions& o) {
@@ -602,7 +646,7 @@ absl::StatusOr<SurfacePtr> RenderSurface(const RenderScene& scene, const RenderF
   if (cairo_status(cr.get()) != CAIRO_STATUS_SUCCESS) {
     return absl::InternalError(absl::StrCat("cairo: ", cairo_status_to_string(cairo_status(cr.get()))));
   }
-  Draw(scene, frame, o, *t, cr.get());
+  FrameDrawer(scene, frame, o, *t, cr.get()).DrawAll();
   if (cairo_status(cr.get()) != CAIRO_STATUS_SUCCESS) {
     return absl::InternalError(absl::StrCat("cairo: drawing failed: ", cairo_status_to_string(cairo_status(cr.get()))));
   }
