@@ -229,14 +229,22 @@ PlanCost SamplingMpcPlanner::Cost(const PlanningProblem& problem) const {
 absl::Status SamplingMpcPlanner::PlanStepInto(const PlanningProblem& problem, Plan* plan) {
   if (plan == nullptr) return absl::InvalidArgumentError("plan is null");
   if (absl::Status s = ValidatePlanningProblem(problem); !s.ok()) return s;
-
-  const int num_knots = params_.rollout_steps + 1;
-  const int num_humans = static_cast<int>(problem.humans.size());
   const Vec2& r0 = problem.robot.position;
   const Vec2 to_goal = problem.goal - r0;
   goal_distance_ = to_goal.norm();
+  PrepareHumans(problem);
+  PrepareObstacles(problem);
+  PrepareRoute(problem);
+  const Vec2 e0 = params_.heading_frame == HeadingFrame::kGoal && goal_distance_ > 0.0 ? Vec2(to_goal / goal_distance_)
+                                                                                       : Vec2(1.0, 0.0);
+  ScoreCandidates(problem, e0, plan);
+  return absl::OkStatus();
+}
 
-  // Humans at the rollout's knots (holding the last point), their headings and limits.
+void SamplingMpcPlanner::PrepareHumans(const PlanningProblem& problem) {
+  const int num_knots = params_.rollout_steps + 1;
+  const int num_humans = static_cast<int>(problem.humans.size());
+  const Vec2& r0 = problem.robot.position;
   human_pos_.resize(static_cast<size_t>(num_humans) * num_knots);
   human_dir_.resize(human_pos_.size());
   human_limit_.resize(num_humans);
@@ -257,6 +265,10 @@ absl::Status SamplingMpcPlanner::PlanStepInto(const PlanningProblem& problem, Pl
     const double rho = std::max(params_.collision_distance, problem.robot_radius + human.radius);
     human_limit_[j] = std::min(rho, (r0 - human.path[0]).norm());
   }
+}
+
+void SamplingMpcPlanner::PrepareObstacles(const PlanningProblem& problem) {
+  const Vec2& r0 = problem.robot.position;
   const size_t num_polygons = problem.obstacles.polygons.size();
   obstacle_lo_.resize(num_polygons + problem.obstacles.segments.size());
   obstacle_hi_.resize(obstacle_lo_.size());
@@ -276,8 +288,9 @@ absl::Status SamplingMpcPlanner::PlanStepInto(const PlanningProblem& problem, Pl
   wall_limit_ = problem.obstacles.empty() ? -kInf
                                           : std::min(problem.robot_radius + params_.wall_hard_margin,
                                                      SweptClearance(problem.obstacles, r0, r0));
+}
 
-  // The route around the walls (rebuilt only when the goal, the walls or the radius change).
+void SamplingMpcPlanner::PrepareRoute(const PlanningProblem& problem) {
   if (params_.route_around_obstacles && !problem.obstacles.empty()) {
     if (!route_ || route_goal_ != problem.goal || route_clearance_ != problem.robot_radius ||
         !SameObstacles(route_obstacles_, problem.obstacles)) {
@@ -290,14 +303,14 @@ absl::Status SamplingMpcPlanner::PlanStepInto(const PlanningProblem& problem, Pl
   } else {
     route_.reset();
   }
-  route_distance_ = route_ ? route_->At(r0).distance : goal_distance_;
-  const Vec2 e0 = params_.heading_frame == HeadingFrame::kGoal && goal_distance_ > 0.0 ? Vec2(to_goal / goal_distance_)
-                                                                                       : Vec2(1.0, 0.0);
+  route_distance_ = route_ ? route_->At(problem.robot.position).distance : goal_distance_;
+}
 
+void SamplingMpcPlanner::ScoreCandidates(const PlanningProblem& problem, const Vec2& e0, Plan* plan) {
   int best = -1;
   double best_total = kInf;
   Vec2 best_dir = Vec2::Zero();
-  plan->trajectory.resize(num_knots);
+  plan->trajectory.resize(params_.rollout_steps + 1);
   const int num_candidates = this->num_candidates();
   int num_feasible = 0;
   for (int c = 0; c < num_candidates; ++c) {
@@ -342,7 +355,7 @@ absl::Status SamplingMpcPlanner::PlanStepInto(const PlanningProblem& problem, Pl
     plan->speed = 0.0;
     plan->cost = Cost(problem);
     plan->status = PlanStatus::kInfeasible;
-    return absl::OkStatus();
+    return;
   }
   const CandidateResult& chosen = candidates_[best];
   plan->velocity = chosen.velocity;
@@ -352,7 +365,6 @@ absl::Status SamplingMpcPlanner::PlanStepInto(const PlanningProblem& problem, Pl
   plan->speed = chosen.velocity.norm();
   plan->cost = chosen.cost;
   plan->status = PlanStatus::kOk;
-  return absl::OkStatus();
 }
 
 }  // namespace atom

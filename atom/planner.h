@@ -252,6 +252,17 @@ class SamplingMpcPlanner final : public Planner {
  private:
   explicit SamplingMpcPlanner(const SamplingMpcParams& params);
 
+  // The phases of PlanStepInto. The humans at the rollout's knots (holding each path's last
+  // point), their headings and clearance limits:
+  void PrepareHumans(const PlanningProblem& problem);
+  // The obstacles' bounding boxes and the wall clearance limit at r_0:
+  void PrepareObstacles(const PlanningProblem& problem);
+  // The route around the walls, rebuilt only when the goal, the walls or the radius change:
+  void PrepareRoute(const PlanningProblem& problem);
+  // Every candidate rolled out, checked and costed in the frame e0; the cheapest feasible into
+  // *plan (or the stop, kInfeasible, if none is feasible):
+  void ScoreCandidates(const PlanningProblem& problem, const Vec2& e0, Plan* plan);
+
   // Fills rollout_: r_k = r_0 + min(k·speed·dt, D_0)·dir, for turn_after knots if `turns`,
   // then at the same speed straight to the goal.
   void Rollout(const PlanningProblem& problem, const Vec2& dir, double speed, bool turns = false);
