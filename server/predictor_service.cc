@@ -26,7 +26,18 @@ grpc::ServerUnaryReactor* PredictorServiceImpl::ListPredictors(grpc::CallbackSer
   return RunUnary(
       core_, context, "PredictorService/ListPredictors",
       [response] {
-        for (const std::string& kind : PredictorKinds()) response->add_kinds(kind);
+        for (const PredictorEntry& entry : Predictors()) {
+          response->add_kinds(entry.kind);
+          v1::PredictorInfo* info = response->add_predictors();
+          info->set_kind(entry.kind);
+          info->set_summary(entry.summary);
+          info->set_has_theta(entry.has_theta);
+          info->set_adapts_theta(entry.adapts_theta);
+          info->set_robot_is_belief(entry.robot_is_belief);
+          info->set_goal_driven(entry.goal_driven);
+          info->set_max_agents(kMaxAgents);  // every built-in kind takes the protocol's limits
+          info->set_max_horizon(kMaxHorizon);
+        }
         return absl::OkStatus();
       },
       nullptr, Admit(*request, Lane::kLight));

@@ -8,6 +8,7 @@
 #include <grpcpp/generic/generic_stub.h>
 #include <gtest/gtest.h>
 
+#include "atom/predictors.h"
 #include "clients/cpp/client_convert.h"
 #include "clients/cpp/env_client.h"
 #include "clients/cpp/planner_client.h"
@@ -278,6 +279,31 @@ TEST_F(ServerRpcTest, ListPredictorsNamesTheKinds) {
   ASSERT_TRUE(r.ok());
   EXPECT_EQ(std::vector<std::string>(r->kinds().begin(), r->kinds().end()),
             (std::vector<std::string>{"atom", "game_static", "cv", "sf"}));
+}
+
+TEST_F(ServerRpcTest, ListPredictorsDescribesEveryKindFromTheRegistry) {
+  PredictorClient predictors(connection_);
+  absl::StatusOr<v1::ListPredictorsResponse> r = predictors.ListPredictors();
+  ASSERT_TRUE(r.ok());
+  ASSERT_EQ(r->predictors_size(), r->kinds_size());
+  ASSERT_EQ(r->predictors_size(), static_cast<int>(Predictors().size()));
+  for (int i = 0; i < r->predictors_size(); ++i) {
+    const v1::PredictorInfo& info = r->predictors(i);
+    const PredictorEntry& entry = Predictors()[i];
+    SCOPED_TRACE(entry.kind);
+    EXPECT_EQ(info.kind(), r->kinds(i));
+    EXPECT_EQ(info.kind(), entry.kind);
+    EXPECT_EQ(info.summary(), entry.summary);
+    EXPECT_EQ(info.has_theta(), entry.has_theta);
+    EXPECT_EQ(info.adapts_theta(), entry.adapts_theta);
+    EXPECT_EQ(info.robot_is_belief(), entry.robot_is_belief);
+    EXPECT_EQ(info.goal_driven(), entry.goal_driven);
+    EXPECT_EQ(info.max_agents(), static_cast<std::uint32_t>(kMaxAgents));
+    EXPECT_EQ(info.max_horizon(), static_cast<std::uint32_t>(kMaxHorizon));
+  }
+  EXPECT_TRUE(r->predictors(0).has_theta());  // atom: θ̂ filtered online, the robot as believed
+  EXPECT_TRUE(r->predictors(0).adapts_theta());
+  EXPECT_FALSE(r->predictors(2).has_theta());  // cv
 }
 
 TEST_F(ServerRpcTest, ObserveReturnsEveryAgentsTrajectoryWithIdsAndSteps) {
