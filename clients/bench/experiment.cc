@@ -28,7 +28,7 @@ absl::StatusOr<std::unique_ptr<Predictor>> MakeRunPredictor(const std::string& k
 }
 
 absl::StatusOr<RunResult> RunOne(const std::string& source, const env::ScenarioSpec& scenario, const Job& job,
-                                 const ExperimentConfig& config,
+                                 const ExperimentConfig& config, const PredictorCatalog& catalog,
                                  const std::function<void(const RunLabels&, const RoundResult&)>& on_round) {
   const auto start = std::chrono::steady_clock::now();
   const RunPartsRequest request{
@@ -41,7 +41,9 @@ absl::StatusOr<RunResult> RunOne(const std::string& source, const env::ScenarioS
 
   RunResult run;
   run.spec = env.Spec();
-  run.labels = {run.spec.scenario, job.predictor, std::string(policy.Name()), job.seed};
+  const PredictorTraits* traits = catalog.Find(job.predictor);  // null for "none"
+  run.labels = {run.spec.scenario, job.predictor, std::string(policy.Name()), job.seed,
+                traits != nullptr && traits->robot_is_belief};
   const int rounds = config.rounds > 0 ? config.rounds : run.spec.num_rounds;
   for (int r = 0; r < rounds; ++r) {
     absl::StatusOr<RoundResult> result = RunRound(env, r, RoundSeed(job.seed, r), parts->predictor.get(), policy);
@@ -58,6 +60,27 @@ absl::StatusOr<RunResult> RunOne(const std::string& source, const env::ScenarioS
 }
 
 }  // namespace
+
+const PredictorTraits* PredictorCatalog::Find(std::string_view kind) const {
+  for (const PredictorTraits& t : kinds) {
+    if (t.kind == kind) return &t;
+  }
+  return nullptr;
+}
+
+std::string PredictorCatalog::Names() const {
+  std::vector<std::string> names;
+  for (const PredictorTraits& t : kinds) names.push_back(t.kind);
+  return absl::StrJoin(names, ", ");
+}
+
+PredictorCatalog RegistryCatalog() {
+  PredictorCatalog catalog{.source = "the in-process registry", .kinds = {}};
+  for (const PredictorEntry& e : Predictors()) {
+    catalog.kinds.push_back({.kind = e.kind, .has_theta = e.has_theta, .robot_is_belief = e.robot_is_belief});
+  }
+  return catalog;
+}
 
 absl::StatusOr<RunParts> LocalRunParts(const RunPartsRequest& request) {
   absl::StatusOr<env::Env> env = env::Env::Create(*request.scenario);
@@ -102,10 +125,11 @@ absl::StatusOr<std::vector<RunResult>> RunExperiment(const ExperimentConfig& con
         absl::StrCat("--human-noise ", *config.human_noise, ": must be in [0, ", kMaxHumanNoise, "] m"));
   }
   if (config.predictors.empty()) return absl::InvalidArgumentError("--predictors: none given");
+  const PredictorCatalog catalog = config.catalog.value_or(RegistryCatalog());
   for (const std::string& p : config.predictors) {
-    if (p != "none" && !FindPredictor(p).ok()) {
-      return absl::InvalidArgumentError(absl::StrCat("--predictors: unknown predictor '", p, "' (",
-                                                     absl::StrJoin(PredictorKinds(), ", "), ", none)"));
+    if (p != "none" && catalog.Find(p) == nullptr) {
+      return absl::InvalidArgumentError(absl::StrCat("--predictors: unknown predictor '", p, "' (", catalog.source,
+                                                     " offers ", catalog.Names(), "; or none)"));
     }
     if (p == "none" && PolicyNeedsPredictor(config.planner)) {
       return absl::InvalidArgumentError(
@@ -131,7 +155,7 @@ absl::StatusOr<std::vector<RunResult>> RunExperiment(const ExperimentConfig& con
   for (size_t s = 0; s < scenarios.size(); ++s) {
     absl::StatusOr<env::Env> env = env::Env::Create(scenarios[s]);
     if (!env.ok()) return env.status();
-    for (const std::string& p : config.predictors) {
+    for (const std::string& p : config.catalog ? std::vector<std::string>{} : config.predictors) {
       absl::StatusOr<std::unique_ptr<Predictor>> predictor =
           MakeRunPredictor(p, *env, PredictorConfigFor(scenarios[s], config.predictor_config), config.horizon);
       if (!predictor.ok()) return predictor.status();
@@ -161,7 +185,8 @@ absl::StatusOr<std::vector<RunResult>> RunExperiment(const ExperimentConfig& con
   std::atomic<bool> failed{false};
   auto worker = [&] {
     for (size_t j; !failed && (j = next.fetch_add(1)) < jobs.size();) {
-      results[j] = RunOne(config.scenarios[jobs[j].scenario], scenarios[jobs[j].scenario], jobs[j], config, on_round);
+      results[j] =
+          RunOne(config.scenarios[jobs[j].scenario], scenarios[jobs[j].scenario], jobs[j], config, catalog, on_round);
       if (!results[j].ok()) failed = true;
     }
   };

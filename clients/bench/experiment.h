@@ -17,6 +17,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "absl/status/statusor.h"
@@ -29,6 +30,27 @@
 
 namespace atom::bench {
 
+// What a run needs to know of a predictor kind besides its name. From the in-process registry
+// (atom/predictors.h) for predictors built here, from the server's ListPredictors (PredictorInfo)
+// for remote ones (RemotePredictorCatalog, clients/bench/remote_parts.h).
+struct PredictorTraits {
+  std::string kind;
+  bool has_theta = false;        // reports θ̂ and its covariance
+  bool robot_is_belief = false;  // its robot trajectory is the human's belief: belief_ade is reported
+};
+
+// The kinds an experiment may name, and where they come from (for messages).
+struct PredictorCatalog {
+  std::string source;  // e.g. "the in-process registry", "the server at HOST:PORT"
+  std::vector<PredictorTraits> kinds;
+
+  const PredictorTraits* Find(std::string_view kind) const;
+  std::string Names() const;  // "a, b, c"
+};
+
+// The registry's kinds (Predictors()).
+PredictorCatalog RegistryCatalog();
+
 // The pieces one run plays with. In-process by default (LocalRunParts); atom-bench --server
 // builds them behind atomd's services instead (clients/bench/remote_parts.h).
 struct RunParts {
@@ -40,7 +62,7 @@ struct RunParts {
 struct RunPartsRequest {
   std::string scenario_source;                  // as in ExperimentConfig::scenarios (name or path)
   const env::ScenarioSpec* scenario = nullptr;  // its loaded spec
-  std::string predictor;                        // a PredictorKinds() name or "none"
+  std::string predictor;                        // a kind of the experiment's catalog or "none"
   PredictorConfig predictor_config;             // with the scenario's belief priors filled in
   std::string planner;
   int horizon = 10;
@@ -53,7 +75,7 @@ absl::StatusOr<RunParts> LocalRunParts(const RunPartsRequest& request);
 
 struct ExperimentConfig {
   std::vector<std::string> scenarios;   // built-in names or .textproto paths
-  std::vector<std::string> predictors;  // PredictorKinds() or "none"
+  std::vector<std::string> predictors;  // kinds of `catalog` or "none"
   std::string planner = "sampling_mpc";
   int seeds = 1;  // runs per (scenario, predictor): seeds first_seed, first_seed+1, …
   std::uint64_t first_seed = 0;
@@ -63,6 +85,10 @@ struct ExperimentConfig {
   std::optional<double> human_noise;  // σ (m) for every scripted human; unset: the scenario's own
   PredictorConfig predictor_config;   // the scenario's belief priors are filled in per run
   RunPartsFactory make_parts;         // null: LocalRunParts
+  // The kinds `predictors` may name. Unset: the registry's, and each predictor is built once in
+  // process before the runs to check its config. Set (predictors behind a server: make_parts
+  // builds them there): names are checked against it, the rest by the server's CreateSession.
+  std::optional<PredictorCatalog> catalog;
 };
 
 struct RunResult {

@@ -8,6 +8,7 @@
 //              [--human-noise SIGMA]
 //              [--out DIR] [--no-plots] [--server ADDR [--auth-token-file F] [--tls-ca F]]
 //              [--render DIR [--render-rounds first,middle,last] [--render-width PX]]
+//              [--predictor-server ADDR [--predictor-auth-token-file F] [--predictor-tls-ca F]]
 //   atom-bench --dataset DIR [--predictors cv,sf,atom] [--goals heading,track_end]
 //              [--max-windows N] [--jobs J] [--out DIR]
 //
@@ -18,7 +19,10 @@
 // `/usr/bin/python3 SCRIPT STAGING_DIR` without a shell) — replacing the previous run's files as
 // one set, listed in DIR/manifest.json (the rule: clients/bench/output_dir.h). --server runs the same loop through
 // atomd's services (the metrics are byte-identical); --render draws the frames of chosen rounds
-// (clients/bench/render_frames.h).
+// (clients/bench/render_frames.h). --predictor-server takes the predictors from another
+// PredictorService (an external one, e.g. clients/python/examples/external_predictor.py) while env
+// and planner stay with --server (or in process); remote predictor names are checked against that
+// server's ListPredictors, which also says which report a belief (clients/bench/remote_parts.h).
 // --human-noise σ puts position noise of σ m per axis on every scripted human's every step (the
 // scenario field noise_std; clients/bench/experiment.h), so each of the --seeds K is another
 // world and the summary's 95% intervals, and the claims read on them, are over K noisy worlds.
@@ -135,6 +139,9 @@ struct Args {
   std::string server;
   std::string auth_token_file;
   std::string tls_ca;
+  std::string predictor_server;  // --predictor-server, with its own token and CA
+  std::string predictor_auth_token_file;
+  std::string predictor_tls_ca;
   std::string render;
   std::string render_rounds = "first,middle,last";
   int render_width = 640;
@@ -172,24 +179,67 @@ class Progress {
   std::chrono::steady_clock::time_point start_;
 };
 
-absl::StatusOr<std::shared_ptr<client::Connection>> ConnectToServer(const Args& args) {
+// A connection to `address` with the bearer token in `token_file` and TLS verified with `tls_ca`
+// (each optional).
+absl::StatusOr<std::shared_ptr<client::Connection>> Connect(const std::string& address, const std::string& token_file,
+                                                            const std::string& tls_ca) {
   client::ClientOptions options;
-  options.address = args.server;
-  if (!args.auth_token_file.empty()) {
-    absl::StatusOr<std::string> token = client::ReadTextFile(args.auth_token_file);
+  options.address = address;
+  if (!token_file.empty()) {
+    absl::StatusOr<std::string> token = client::ReadTextFile(token_file);
     if (!token.ok()) return token.status();
     options.auth_token = std::string(absl::StripAsciiWhitespace(*token));
   }
-  if (!args.tls_ca.empty()) {
-    absl::StatusOr<std::string> ca = client::ReadTextFile(args.tls_ca);
+  if (!tls_ca.empty()) {
+    absl::StatusOr<std::string> ca = client::ReadTextFile(tls_ca);
     if (!ca.ok()) return ca.status();
     options.tls = true;
     options.tls_root_certs_pem = *std::move(ca);
   }
-  absl::StatusOr<std::shared_ptr<client::Connection>> connection = client::Connection::Create(options);
+  return client::Connection::Create(options);
+}
+
+absl::StatusOr<std::shared_ptr<client::Connection>> ConnectToServer(const Args& args) {
+  absl::StatusOr<std::shared_ptr<client::Connection>> connection =
+      Connect(args.server, args.auth_token_file, args.tls_ca);
   if (!connection.ok()) return connection.status();
   if (absl::Status s = CheckServer(*connection); !s.ok()) return s;
   return connection;
+}
+
+// The remote predictors' part of the config: with --predictor-server the runs' predictors are
+// sessions there, and with it or --server the names and traits come from that server's
+// ListPredictors. nullopt to go on, else the exit status.
+std::optional<int> UseRemotePredictors(const Args& args, std::shared_ptr<client::Connection> server,
+                                       ExperimentConfig* config) {
+  std::shared_ptr<client::Connection> predictors = std::move(server);
+  const std::string& address = args.predictor_server.empty() ? args.server : args.predictor_server;
+  const char* flag = args.predictor_server.empty() ? "--server" : "--predictor-server";
+  if (!args.predictor_server.empty()) {
+    absl::StatusOr<std::shared_ptr<client::Connection>> connection =
+        Connect(args.predictor_server, args.predictor_auth_token_file, args.predictor_tls_ca);
+    if (!connection.ok()) {
+      std::cerr << "atom-bench: --predictor-server " << address << ": " << connection.status().message() << "\n";
+      return 2;
+    }
+    predictors = *std::move(connection);
+  }
+  absl::StatusOr<PredictorCatalog> catalog =
+      RemotePredictorCatalog(predictors, absl::StrCat("the server at ", address));
+  if (!catalog.ok()) {
+    std::cerr << "atom-bench: " << flag << " " << address << ": " << catalog.status().message() << "\n";
+    return catalog.status().code() == absl::StatusCode::kInvalidArgument ? 2 : 1;
+  }
+  if (!args.predictors_given && args.planner != "mlp") {  // default: every kind the server offers
+    config->predictors.clear();
+    for (const PredictorTraits& t : catalog->kinds) config->predictors.push_back(t.kind);
+  }
+  config->catalog = *std::move(catalog);
+  if (!args.predictor_server.empty()) {
+    config->make_parts =
+        WithRemotePredictor(config->make_parts ? config->make_parts : RunPartsFactory(LocalRunParts), predictors);
+  }
+  return std::nullopt;
 }
 
 int RenderFrames(const Args& args, const std::vector<RunResult>& runs,
@@ -288,13 +338,18 @@ int RunClosedLoop(const Args& args) {
     return 2;
   }
   config.predictor_config.atom.solver.nash = args.nash == "feedback" ? NashKind::kFeedback : NashKind::kOpenLoop;
+  std::shared_ptr<client::Connection> server;
   if (!args.server.empty()) {
     absl::StatusOr<std::shared_ptr<client::Connection>> connection = ConnectToServer(args);
     if (!connection.ok()) {
       std::cerr << "atom-bench: --server " << args.server << ": " << connection.status().message() << "\n";
       return connection.status().code() == absl::StatusCode::kInvalidArgument ? 2 : 1;
     }
-    config.make_parts = RemoteRunParts(*std::move(connection));
+    server = *std::move(connection);
+    config.make_parts = RemoteRunParts(server);
+  }
+  if (!args.server.empty() || !args.predictor_server.empty()) {
+    if (std::optional<int> exit = UseRemotePredictors(args, server, &config)) return *exit;
   }
   std::map<std::string, env::ScenarioSpec> render_scenarios;  // by ScenarioSpec::name
   if (!args.render.empty()) {
@@ -433,7 +488,9 @@ int Main(int argc, char** argv) {
   CLI::App app{"atom-bench: the AToM paper's experiments (closed loop) and real-pedestrian evaluation (--dataset)"};
   app.add_option("--scenario", args.scenario, "exchange, corridor, doorway, all, or a .textproto path")
       ->capture_default_str();
-  app.add_option("--predictors", args.predictors, "comma-separated: atom, game_static, cv, sf (none: no predictor)")
+  app.add_option("--predictors", args.predictors,
+                 "comma-separated: atom, game_static, cv, sf (none: no predictor); with --predictor-server the kinds "
+                 "that server lists (default: all of them)")
       ->capture_default_str();
   app.add_option("--planner", args.planner, "robot planner: sampling_mpc, go_to_goal or mlp (a trained policy)")
       ->capture_default_str();
@@ -478,6 +535,14 @@ int Main(int argc, char** argv) {
   app.add_option("--auth-token-file", args.auth_token_file, "--server: file holding the bearer token")
       ->check(CLI::ExistingFile);
   app.add_option("--tls-ca", args.tls_ca, "--server: TLS with this CA certificate (PEM)")->check(CLI::ExistingFile);
+  app.add_option("--predictor-server", args.predictor_server,
+                 "take the predictors from this PredictorService at host:port (e.g. an external one) instead; env "
+                 "and planner stay with --server, or in process");
+  app.add_option("--predictor-auth-token-file", args.predictor_auth_token_file,
+                 "--predictor-server: file holding its bearer token")
+      ->check(CLI::ExistingFile);
+  app.add_option("--predictor-tls-ca", args.predictor_tls_ca, "--predictor-server: TLS with this CA certificate (PEM)")
+      ->check(CLI::ExistingFile);
   app.add_option("--render", args.render, "write one PNG per step of the chosen rounds into this folder (and GIFs)");
   app.add_option("--render-rounds", args.render_rounds, "--render: first, middle, last, all or 1-based round numbers")
       ->capture_default_str();
@@ -490,6 +555,10 @@ int Main(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   args.predictors_given = app.count("--predictors") > 0;
+  if (args.predictor_server.empty() && (!args.predictor_auth_token_file.empty() || !args.predictor_tls_ca.empty())) {
+    std::cerr << "atom-bench: --predictor-auth-token-file and --predictor-tls-ca apply to --predictor-server\n";
+    return 2;
+  }
   if (app.count("--human-noise") > 0) args.human_noise = human_noise;
   if (args.seed > std::numeric_limits<std::uint64_t>::max() - static_cast<std::uint64_t>(args.seeds - 1)) {
     std::cerr << "atom-bench: --seed " << args.seed << " with --seeds " << args.seeds
@@ -501,8 +570,9 @@ int Main(int argc, char** argv) {
     return 2;
   }
   if (!args.dataset.empty()) {
-    if (!args.server.empty() || !args.render.empty() || args.human_noise) {
-      std::cerr << "atom-bench: --server, --render and --human-noise apply to the closed loop, not to --dataset\n";
+    if (!args.server.empty() || !args.predictor_server.empty() || !args.render.empty() || args.human_noise) {
+      std::cerr << "atom-bench: --server, --predictor-server, --render and --human-noise apply to the closed loop, "
+                   "not to --dataset\n";
       return 2;
     }
     const bool predictors_given = app.count("--predictors") > 0;

@@ -11,7 +11,6 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "clients/bench/summary.h"
 
 namespace atom::bench {
 namespace {
@@ -31,12 +30,11 @@ std::string MetricsCsvHeader() {
 
 std::string MetricsCsvRow(const RunLabels& labels, const RoundResult& r) {
   const RoundMetrics& m = r.metrics;
-  return absl::StrCat(labels.scenario, ",", labels.predictor, ",", labels.planner, ",", labels.seed, ",", r.round + 1,
-                      ",", m.steps, ",", ValidOrEmpty(m.human_error, m.human_error.ade), ",",
-                      ValidOrEmpty(m.human_error, m.human_error.fde), ",",
-                      ModelsBelief(labels.predictor) ? ValidOrEmpty(m.belief_error, m.belief_error.ade) : std::string(),
-                      ",", Fixed6(m.detour), ",", Fixed6(m.min_distance_any), ",",
-                      absl::StrFormat("%.3f", m.time_to_goal.seconds), ",", m.collisions, "\n");
+  return absl::StrCat(
+      labels.scenario, ",", labels.predictor, ",", labels.planner, ",", labels.seed, ",", r.round + 1, ",", m.steps,
+      ",", ValidOrEmpty(m.human_error, m.human_error.ade), ",", ValidOrEmpty(m.human_error, m.human_error.fde), ",",
+      labels.models_belief ? ValidOrEmpty(m.belief_error, m.belief_error.ade) : std::string(), ",", Fixed6(m.detour),
+      ",", Fixed6(m.min_distance_any), ",", absl::StrFormat("%.3f", m.time_to_goal.seconds), ",", m.collisions, "\n");
 }
 
 std::string EpisodeJsonLines(const RunLabels& labels, const env::EnvSpec& spec, const RoundResult& r) {

@@ -5,12 +5,12 @@
 // metrics.csv columns (one row per scenario × round):
 //   scenario,predictor,planner,seed,round,steps,ade,fde,belief_ade,detour,min_dist,time_to_goal,collisions
 //   round is 1-based (as in the paper); ade/fde/belief_ade are empty when the round has no
-//   prediction with ground truth (predictor "none"); belief_ade only for the game predictors
-//   (atom, game_static), whose robot trajectory is the human's belief; distances in m with 6 decimals,
-//   time_to_goal in s with 3 decimals (the round's duration if the goal was not reached;
-//   rounds.jsonl and the table flag it); min_dist is the minimum robot–human centre distance
-//   over humans, at the Env's physics-substep resolution (as collisions); collisions counts
-//   the Env's robot–human collision events.
+//   prediction with ground truth (predictor "none"); belief_ade only for the predictors whose
+//   robot trajectory is the human's belief (RunLabels::models_belief: atom, game_static);
+//   distances in m with 6 decimals, time_to_goal in s with 3 decimals (the round's duration if
+//   the goal was not reached; rounds.jsonl and the table flag it); min_dist is the minimum
+//   robot–human centre distance over humans, at the Env's physics-substep resolution (as
+//   collisions); collisions counts the Env's robot–human collision events.
 // episodes.jsonl: one JSON object per knot (step 0 included) with every agent's state and the
 //   prediction made there (every agent's trajectory, knot 0 = now; θ̂ and its σ for the game
 //   predictors; the solver's status). No wall-clock values: the file is reproducible.
@@ -32,6 +32,9 @@ struct RunLabels {
   std::string predictor;
   std::string planner;
   std::uint64_t seed = 0;
+  // The predictor's robot trajectory is the human's belief of the robot (PredictorTraits,
+  // clients/bench/experiment.h): belief_ade is reported.
+  bool models_belief = false;
 };
 
 std::string MetricsCsvHeader();

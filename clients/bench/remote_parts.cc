@@ -111,6 +111,41 @@ RunPartsFactory RemoteRunParts(std::shared_ptr<client::Connection> connection) {
   };
 }
 
+RunPartsFactory WithRemotePredictor(RunPartsFactory base, std::shared_ptr<client::Connection> predictors) {
+  return [base = std::move(base),
+          predictors = std::move(predictors)](const RunPartsRequest& request) -> absl::StatusOr<RunParts> {
+    RunPartsRequest without = request;
+    without.predictor = "none";
+    absl::StatusOr<RunParts> parts = base(without);
+    if (!parts.ok() || request.predictor == "none") return parts;
+    absl::StatusOr<std::unique_ptr<client::RemotePredictor>> predictor =
+        client::RemotePredictor::Create(predictors, request.predictor, parts->env->MakeScene(request.horizon),
+                                        request.predictor_config, {.client_label = kClientLabel});
+    if (!predictor.ok()) return predictor.status();
+    parts->predictor = *std::move(predictor);
+    return parts;
+  };
+}
+
+absl::StatusOr<PredictorCatalog> RemotePredictorCatalog(std::shared_ptr<client::Connection> connection,
+                                                        std::string source) {
+  absl::StatusOr<v1::ListPredictorsResponse> listed = client::PredictorClient(std::move(connection)).ListPredictors();
+  if (!listed.ok()) return listed.status();
+  PredictorCatalog catalog{.source = std::move(source), .kinds = {}};
+  for (const std::string& kind : listed->kinds()) {
+    PredictorTraits traits;
+    traits.kind = kind;
+    for (const v1::PredictorInfo& info : listed->predictors()) {
+      if (info.kind() != kind) continue;
+      traits.has_theta = info.has_theta();
+      traits.robot_is_belief = info.robot_is_belief();
+    }
+    catalog.kinds.push_back(std::move(traits));
+  }
+  if (catalog.kinds.empty()) return absl::FailedPreconditionError("ListPredictors: the server offers no predictor");
+  return catalog;
+}
+
 absl::Status CheckServer(std::shared_ptr<client::Connection> connection) {
   return client::EnvClient(std::move(connection)).ListScenarios().status();
 }

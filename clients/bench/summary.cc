@@ -7,7 +7,6 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "atom/predictors.h"
 
 namespace atom::bench {
 namespace {
@@ -120,7 +119,7 @@ RunStats StatsOf(const RunResult& run) {
     const RoundMetrics& m = r.metrics;
     ade.push_back(m.human_error.valid() ? m.human_error.ade : kNaN);
     fde.push_back(m.human_error.valid() ? m.human_error.fde : kNaN);
-    belief.push_back(m.belief_error.valid() && ModelsBelief(run.labels.predictor) ? m.belief_error.ade : kNaN);
+    belief.push_back(m.belief_error.valid() && run.labels.models_belief ? m.belief_error.ade : kNaN);
     detour.push_back(m.detour);
     ttg.push_back(m.time_to_goal.seconds);
     min_dist = std::min(min_dist, m.min_distance_any);
@@ -132,11 +131,6 @@ RunStats StatsOf(const RunResult& run) {
 }
 
 }  // namespace
-
-bool ModelsBelief(const std::string& predictor) {
-  const absl::StatusOr<const PredictorEntry*> entry = FindPredictor(predictor);
-  return entry.ok() && (*entry)->robot_is_belief;
-}
 
 nlohmann::json Summarize(const std::vector<RunResult>& runs) {
   // Group runs by (scenario, predictor), keeping first-seen order.
@@ -184,7 +178,7 @@ nlohmann::json Summarize(const std::vector<RunResult>& runs) {
       for (const RunResult* run : group) {
         const RoundMetrics& x = run->rounds[r].metrics;
         a.push_back(x.human_error.valid() ? x.human_error.ade : kNaN);
-        b.push_back(x.belief_error.valid() && ModelsBelief(key.second) ? x.belief_error.ade : kNaN);
+        b.push_back(x.belief_error.valid() && run->labels.models_belief ? x.belief_error.ade : kNaN);
         d.push_back(x.detour);
         m.push_back(x.min_distance_any);
         t.push_back(x.time_to_goal.seconds);

@@ -1,7 +1,7 @@
 // Aggregates of an experiment: summary.json, the comparison table and the paper's claims.
 //
-// Per run (scenario, predictor, seed), over its rounds: mean ADE, FDE, belief ADE (game
-// predictors only: the others do not model the human's belief), detour, time to goal; the
+// Per run (scenario, predictor, seed), over its rounds: mean ADE, FDE, belief ADE (predictors
+// whose robot trajectory is the human's belief only, RunLabels::models_belief), detour, time to goal; the
 // minimum of min_dist; the sum of collisions; the mean ADE of the first three and of the last
 // three rounds (does the predictor learn?). Per (scenario, predictor), over seeds: the mean and
 // the 95% confidence half-width t_{0.975, K−1}·s/√K of each of those (null for K = 1), and the
@@ -28,9 +28,6 @@
 #include "clients/bench/experiment.h"
 
 namespace atom::bench {
-
-// True for predictors whose robot trajectory is the human's belief (belief_ade is reported).
-bool ModelsBelief(const std::string& predictor);
 
 nlohmann::json Summarize(const std::vector<RunResult>& runs);
 // The paper-style comparison, one block per scenario, one line per predictor.

@@ -56,7 +56,7 @@ TEST_P(ClosedLoopClientTest, RemoteRunWritesTheSameMetricsAndEpisodes) {
       std::make_unique<client::RemotePlanner>(connection, client::PlannerChoice{.preset = "", .params = params}),
       (*remote_env)->MakeScene(kHorizon));
 
-  const bench::RunLabels labels{scenario, "atom", "sampling_mpc", kSeed};
+  const bench::RunLabels labels{scenario, "atom", "sampling_mpc", kSeed, /*models_belief=*/true};
   std::string local_csv, remote_csv, local_episodes, remote_episodes;
   for (int round = 0; round < 2; ++round) {
     absl::StatusOr<bench::RoundResult> a =
