@@ -2,7 +2,7 @@
 // PredictorService and writes the predictions as JSON lines (output.h).
 //
 //   atom-bridge [--input PATH|-] [--format auto|sgan|csv|jsonl] [--out FILE]
-//               [--server HOST:PORT] [--predictor atom|game_static|cv|sf] [--robot ID]
+//               [--server HOST:PORT] [--predictor KIND] [--robot ID]
 //               [--humans ID,ID,...] [--goal ID:X,Y ...] [--oracle-goals] [--horizon H] [--dt S]
 //               [--radius M] [--realtime] [--max-steps N] [--timeout S]
 //               [--auth-token-file FILE] [--tls] [--tls-ca PEM] [--tls-server-name NAME]
@@ -12,6 +12,11 @@
 // observation_builder.h. Reconnects: reconnecting_predictor.h. A reader thread feeds the frames
 // (paced at the data's rate with --realtime) into an unbounded queue (frame_queue.h); the main
 // thread sends them in order (bridge.h).
+//
+// The predictor is any kind the server's ListPredictors offers (atomd: atom, game_static, cv, sf;
+// an external PredictorService its own, e.g. clients/python/examples/external_predictor.py's
+// kalman_cv): the bridge asks the server before reading the input, waiting for it like a session
+// does when it is down, and refuses a kind it does not list or flags beyond its PredictorInfo.
 //
 // Exit status: 0 at the end of the input (or after --max-steps frames), 1 on a fatal error
 // (authentication refused, unwritable output, a read error in the middle of the input), 2 on bad
@@ -43,12 +48,13 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
-#include "atom/predictors.h"
 #include "clients/bridge/bridge.h"
 #include "clients/bridge/frame_queue.h"
 #include "clients/bridge/frame_source.h"
 #include "clients/bridge/log.h"
 #include "clients/bridge/output.h"
+#include "clients/bridge/reconnecting_predictor.h"
+#include "clients/cpp/predictor_client.h"
 
 namespace atom::bridge {
 namespace {
@@ -219,7 +225,7 @@ std::optional<int> ParseCommandLine(int argc, char** argv, Args* args) {
   app.add_option("--out", args->out, "write the JSON lines to FILE instead of stdout");
   app.add_option("--server", args->server, "atomd address host:port")->capture_default_str();
   app.add_option("--predictor", args->predictor,
-                 absl::StrCat("predictor kind: ", absl::StrJoin(PredictorKinds(), ", ")))
+                 "predictor kind, one the server's ListPredictors offers (atomd: atom, game_static, cv, sf)")
       ->capture_default_str();
   app.add_option("--robot", args->robot, "id of the agent that is the robot (optional)")->check(Int64());
   app.add_option("--humans", args->humans, "fixed set of human ids, comma-separated (default: every agent of a frame)")
@@ -262,11 +268,7 @@ std::optional<int> ParseCommandLine(int argc, char** argv, Args* args) {
 
 // Phase 2, the checks across flags: the source format, the agent selection and the goals.
 std::optional<int> CheckFlags(const Args& args, Setup* setup) {
-  const std::vector<std::string>& kinds = PredictorKinds();
-  if (std::find(kinds.begin(), kinds.end(), args.predictor) == kinds.end()) {
-    return BadFlag(
-        absl::StrCat("--predictor '", args.predictor, "': unknown kind (available: ", absl::StrJoin(kinds, ", "), ")"));
-  }
+  if (args.predictor.empty()) return BadFlag("--predictor: empty");
   const std::optional<SourceFormat> format = ResolveFormat(args.format, args.input);
   if (!format.has_value()) {
     return BadFlag(absl::StrCat("--format '", args.format, "': expected auto, sgan, csv or jsonl"));
@@ -377,6 +379,46 @@ std::optional<int> OpenSource(const Args& args, Setup* setup, Reader* reader) {
   return std::nullopt;
 }
 
+// Phase 5, --predictor (and the agent and horizon limits) against the server's ListPredictors.
+// Transient failures (the server is not up yet) are retried with the sessions' backoff, forever.
+std::optional<int> CheckPredictor(const Args& args, const SessionSpec& session) {
+  absl::Duration backoff = session.backoff_initial;
+  for (;;) {
+    absl::StatusOr<std::shared_ptr<client::Connection>> connection = client::Connection::Create(session.client);
+    if (!connection.ok()) return BadFlag(absl::StrCat("--server ", args.server, ": ", connection.status().message()));
+    const absl::StatusOr<v1::ListPredictorsResponse> listed = client::PredictorClient(*connection).ListPredictors();
+    if (!listed.ok() && IsTransient(listed.status())) {
+      LogLine(absl::StrCat("--server ", args.server, ": ", listed.status().ToString(), "; asking again in ",
+                           absl::FormatDuration(backoff)));
+      std::this_thread::sleep_for(absl::ToChronoNanoseconds(backoff));
+      backoff = std::min(2 * backoff, session.backoff_max);
+      continue;
+    }
+    if (!listed.ok()) {
+      LogLine(absl::StrCat("fatal: --server ", args.server, ": ", listed.status().ToString()));
+      return 1;
+    }
+    const auto& kinds = listed->kinds();
+    if (std::find(kinds.begin(), kinds.end(), args.predictor) == kinds.end()) {
+      return BadFlag(absl::StrCat("--predictor '", args.predictor, "': the server at ", args.server,
+                                  " does not offer it (it offers: ", absl::StrJoin(kinds, ", "), ")"));
+    }
+    for (const v1::PredictorInfo& info : listed->predictors()) {
+      if (info.kind() != args.predictor) continue;
+      const std::size_t agents = args.humans.size() + (args.robot.has_value() ? 1 : 0);
+      if (info.max_agents() > 0 && agents > info.max_agents()) {
+        return BadFlag(absl::StrCat("--humans/--robot: ", agents, " agents, more than predictor '", args.predictor,
+                                    "' takes (", info.max_agents(), ")"));
+      }
+      if (info.max_horizon() > 0 && static_cast<std::uint32_t>(args.horizon) > info.max_horizon()) {
+        return BadFlag(absl::StrCat("--horizon ", args.horizon, ": more than predictor '", args.predictor, "' takes (",
+                                    info.max_horizon(), ")"));
+      }
+    }
+    return std::nullopt;
+  }
+}
+
 int Main(int argc, char** argv) {
   Args args;
   Setup setup;
@@ -386,9 +428,10 @@ int Main(int argc, char** argv) {
   if (std::optional<int> exit = CheckFlags(args, &setup)) return *exit;
   if (std::optional<int> exit = ConfigureSession(args, &session)) return *exit;
   if (std::optional<int> exit = OpenSource(args, &setup, reader.get())) return *exit;
+  if (std::optional<int> exit = CheckPredictor(args, session)) return *exit;
   session.dt = setup.dt;
 
-  // Phase 5, the run: the reader thread feeds the queue, this thread answers it in order.
+  // Phase 6, the run: the reader thread feeds the queue, this thread answers it in order.
   std::ofstream out_file;
   if (!args.out.empty()) {
     out_file.open(args.out, std::ios::out | std::ios::trunc);

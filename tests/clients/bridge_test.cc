@@ -426,6 +426,21 @@ TEST_F(BridgeTest, AServerRestartLosesNoObservation) {
   EXPECT_FALSE(server->log.Events("session_created").empty());
 }
 
+// --predictor is checked against the server's ListPredictors, not a list built into the bridge.
+TEST_F(BridgeTest, AKindTheServerDoesNotOfferExitsWithTwoNamingTheServersKinds) {
+  std::ofstream(dir_ / "slice.txt") << "0\t1\t0.0\t0.0\n10\t1\t0.5\t0.0\n";
+  auto server = testing::TestServer::Start();
+  ASSERT_NE(server, nullptr);
+  const BridgeRun run = RunBridge(
+      {"--input", (dir_ / "slice.txt").string(), "--server", server->server->address(), "--predictor", "kalman_cv"});
+  const std::string err = Stderr();
+  EXPECT_EQ(run.exit_code, 2) << err;
+  EXPECT_TRUE(run.lines.empty());
+  EXPECT_TRUE(absl::StrContains(err, "--predictor 'kalman_cv'")) << err;
+  EXPECT_TRUE(absl::StrContains(err, "it offers: atom, game_static, cv, sf")) << err;
+  EXPECT_TRUE(server->log.Events("session_created").empty()) << "no session for a kind the server lacks";
+}
+
 TEST_F(BridgeTest, BadFlagsExitWithTwoAndSayWhatIsWrong) {
   std::ofstream(dir_ / "slice.txt") << "0\t1\t0.0\t0.0\n10\t1\t0.5\t0.0\n";
   const std::string slice = (dir_ / "slice.txt").string();
@@ -435,7 +450,7 @@ TEST_F(BridgeTest, BadFlagsExitWithTwoAndSayWhatIsWrong) {
   fs::create_directories(dir_ / "frames.csv");
   const std::string jsonl_dir = (dir_ / "frames.jsonl").string(), csv_dir = (dir_ / "frames.csv").string();
   const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
-      {{"--input", slice, "--predictor", "nope"}, "--predictor"},
+      {{"--input", slice, "--predictor", ""}, "--predictor"},
       {{"--input", slice, "--humans", "1,x"}, "--humans"},
       {{"--input", slice, "--humans", "1,1"}, "twice"},
       {{"--input", slice, "--robot", "1", "--humans", "1"}, "--robot"},
