@@ -24,6 +24,20 @@ foreach(suite env spaces predictor planner errors registration vector_env train_
   set_tests_properties(python_${suite}_test PROPERTIES TIMEOUT 300 ENVIRONMENT
     "ATOM_GYM_ATOMD=$<TARGET_FILE:atomd>;ATOM_GYM_PROTO_DIR=${ATOM_PYTHON_STUB_DIR};PYTHONPATH=${PROJECT_SOURCE_DIR}/clients/python;PYTHONDONTWRITEBYTECODE=1")
 endforeach()
+# The PredictorService compliance suite (clients/python/atom_gym/compliance) against atomd, every
+# kind its ListPredictors offers; and the external-predictor path: the Python PredictorService of
+# clients/python/examples/external_predictor.py passes the same suite and is driven by atom-bench
+# (--predictor-server, atomd serving env and planner) and atom-bridge.
+add_test(NAME python_compliance_atomd_test
+  COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider
+          ${PROJECT_SOURCE_DIR}/clients/python/tests/test_compliance_atomd.py)
+add_test(NAME python_external_predictor_test
+  COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider
+          ${PROJECT_SOURCE_DIR}/clients/python/tests/test_external_predictor.py)
+foreach(suite compliance_atomd external_predictor)
+  set_tests_properties(python_${suite}_test PROPERTIES TIMEOUT 300 LABELS "clients;python" ENVIRONMENT
+    "ATOM_GYM_ATOMD=$<TARGET_FILE:atomd>;ATOM_GYM_BENCH=$<TARGET_FILE:atom-bench>;ATOM_GYM_BRIDGE=$<TARGET_FILE:atom-bridge>;ATOM_GYM_PROTO_DIR=${ATOM_PYTHON_STUB_DIR};PYTHONPATH=${PROJECT_SOURCE_DIR}/clients/python;PYTHONDONTWRITEBYTECODE=1")
+endforeach()
 # atom-bridge (clients/bridge) as a subprocess against an in-process atomd on port 0.
 atom_add_test(bridge_test bridge_test.cc LIBS atom_server atom_client)
 target_compile_definitions(bridge_test PRIVATE ATOM_BRIDGE_PATH="$<TARGET_FILE:atom-bridge>")
