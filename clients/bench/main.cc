@@ -489,8 +489,8 @@ int Main(int argc, char** argv) {
   app.add_option("--scenario", args.scenario, "exchange, corridor, doorway, all, or a .textproto path")
       ->capture_default_str();
   app.add_option("--predictors", args.predictors,
-                 "comma-separated: atom, game_static, cv, sf (none: no predictor); with --predictor-server the kinds "
-                 "that server lists (default: all of them)")
+                 "comma-separated: atom, game_static, cv, sf (none: no predictor); with --server or "
+                 "--predictor-server the kinds that server's ListPredictors offers (default: all of them)")
       ->capture_default_str();
   app.add_option("--planner", args.planner, "robot planner: sampling_mpc, go_to_goal or mlp (a trained policy)")
       ->capture_default_str();
