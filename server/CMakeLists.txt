@@ -1,6 +1,7 @@
 # server: gRPC adapters over env/ and atom/, sessions, limits, the atomd binary.
-# The conversions (no gRPC) and the services are separate translation units so that the
-# slow-to-compile gRPC code is split and rebuilt only when it changes.
+# The request checks around the conversion library (*_convert.cc, no gRPC) and the services are
+# separate translation units so that the slow-to-compile gRPC code is split and rebuilt only
+# when it changes.
 add_library(atom_server
   atom_server.cc
   convert_common.cc
@@ -17,7 +18,8 @@ add_library(atom_server
 )
 target_include_directories(atom_server PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(atom_server
-  PUBLIC atom atom_env atom_render atom_services_proto gRPC::grpc++ absl::status absl::statusor absl::time
+  PUBLIC atom atom_env atom_render atom_proto_convert atom_services_proto gRPC::grpc++ absl::status absl::statusor
+         absl::time
   PRIVATE $<BUILD_INTERFACE:atom_warnings> gRPC::grpc++_reflection nlohmann_json::nlohmann_json absl::strings
           absl::str_format absl::cleanup)
 set_target_properties(atom_server PROPERTIES EXPORT_NAME server)

@@ -1,9 +1,11 @@
 // The server boundary: proto messages (proto/atom/v1/*.proto) ↔ the plain C++ structs of
-// env/ and atom/. Requests are validated here, field by field, before anything reaches the
-// algorithms: errors are InvalidArgument("<field path>: <reason>") with the proto field path
-// as the client wrote it ("scene.agents[2].goal.x: not finite (nan)"), NotFound for unknown
-// names, ResourceExhausted for the server's size limits. Responses are filled exactly: every
-// double is copied bit for bit, so a client sees what the in-process library computed.
+// env/ and atom/, over the conversion library (proto/convert/convert.h). Requests are validated
+// here, field by field, before they are converted and reach the algorithms: errors are
+// InvalidArgument("<field path>: <reason>") with the proto field path as the client wrote it
+// ("scene.agents[2].goal.x: not finite (nan)"), NotFound for unknown
+// names, ResourceExhausted for the server's size limits. Responses are the library's
+// conversions (every double copied bit for bit, so a client sees what the in-process library
+// computed), with the scenario's fields added to EnvSpec.
 #pragma once
 
 #include <cstdint>
@@ -22,6 +24,7 @@
 #include "env/render.h"
 #include "env/scenario.h"
 #include "env/vector_env.h"
+#include "proto/convert/convert.h"
 
 namespace atom::server {
 
@@ -72,8 +75,13 @@ std::int64_t VectorBatchBytes(int num_envs, int observation_size, env::Autoreset
 
 // --- shared value types ---------------------------------------------------------------------
 
+// InvalidArgument naming "<field>.polygons[i]…" / "<field>.segments[i]": too many corners,
+// a polygon with fewer than 3 or more than kMaxPolygonVertices vertices or not convex CCW, or
+// a point that is not finite.
+absl::Status CheckObstacles(const v1::Obstacles& proto, std::string_view field);
+// CheckObstacles, then the conversion.
 absl::StatusOr<ObstacleMap> ObstaclesFromProto(const v1::Obstacles& proto, std::string_view field);
-void ObstaclesToProto(const ObstacleMap& map, v1::Obstacles* proto);
+using convert::ObstaclesToProto;
 
 // --- EnvService -----------------------------------------------------------------------------
 
@@ -81,14 +89,16 @@ void ObstaclesToProto(const ObstacleMap& map, v1::Obstacles* proto);
 // read), an inline text (with line:column errors) or an inline message. ResourceExhausted if
 // the inline scenario exceeds limits.max_scenario_bytes; InvalidArgument for > kMaxAgents agents.
 absl::StatusOr<env::ScenarioSpec> ScenarioFromRequest(const v1::CreateEnvRequest& request, const ConvertLimits& limits);
+// convert::EnvSpecToProto plus the scenario's fields: description, the agents' start, goal and
+// belief prior, the observation layout, the predictor scene (horizon 10) and the bounds.
 void EnvSpecToProto(const env::EnvSpec& spec, const env::ScenarioSpec& scenario, v1::EnvSpec* proto);
 // ResetRequest.options and VectorResetRequest.options.
 absl::StatusOr<env::ResetOptions> ResetOptionsFromProto(const v1::ResetOptions& proto);
 // Exactly 2 finite values.
 absl::Status CheckAction(const v1::StepRequest& request);
-void ObservationToProto(const env::Observation& observation, v1::Observation* proto);
-void ResetInfoToProto(const env::ResetInfo& info, v1::ResetInfo* proto);
-void StepInfoToProto(const env::StepInfo& info, v1::StepInfo* proto);
+using convert::ObservationToProto;
+using convert::ResetInfoToProto;
+using convert::StepInfoToProto;
 // Render: RenderOptions.width 0 means this.
 inline constexpr int kDefaultRenderWidth = 640;
 // The options with the proto's defaults applied (width 0 → 640, unset layers drawn, margin
@@ -103,7 +113,7 @@ absl::StatusOr<std::vector<Path2>> PredictionPathsFromProto(const v1::Prediction
 // --- PredictorService -----------------------------------------------------------------------
 
 absl::StatusOr<SceneSpec> SceneFromProto(const v1::Scene& proto, std::string_view field = "scene");
-void SceneToProto(const SceneSpec& scene, v1::Scene* proto);
+using convert::SceneToProto;
 // The library defaults with the request's fields applied; InvalidArgument naming the field.
 // With the scene's message, config.atom.priors defaults to its agents' belief_prior fields
 // (when any is set and the config gives no priors).
@@ -112,7 +122,7 @@ absl::StatusOr<PredictorConfig> PredictorConfigFromProto(const v1::PredictorConf
                                                          const v1::Scene* scene_proto = nullptr);
 absl::StatusOr<JointObservation> JointObservationFromProto(const v1::JointObservation& proto, const SceneSpec& scene,
                                                            std::string_view field = "observation");
-void PredictionToProto(const Prediction& prediction, const SceneSpec& scene, v1::Prediction* proto);
+using convert::PredictionToProto;
 
 // --- PlannerService -------------------------------------------------------------------------
 
@@ -121,6 +131,6 @@ absl::StatusOr<PlanningProblem> PlanningProblemFromProto(const v1::PlanRequest& 
 absl::StatusOr<SamplingMpcParams> PlannerParamsFromProto(const v1::PlanRequest& request);
 // Work of one plan: candidates × rollout steps × (humans + obstacle edges), for the budget.
 double PlanWork(const PlanningProblem& problem, const SamplingMpcParams& params);
-void PlanToProto(const Plan& plan, v1::PlanResponse* proto);
+using convert::PlanToProto;
 
 }  // namespace atom::server

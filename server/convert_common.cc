@@ -1,4 +1,4 @@
-// Generic request checks and the obstacle conversion shared by the predictor and planner.
+// Generic request checks and the obstacle checks shared by the predictor and planner.
 #include <cmath>
 #include <string>
 #include <vector>
@@ -105,7 +105,7 @@ absl::Status CheckLabel(std::string_view field, const std::string& label, const 
   return absl::OkStatus();
 }
 
-absl::StatusOr<ObstacleMap> ObstaclesFromProto(const v1::Obstacles& proto, std::string_view field_view) {
+absl::Status CheckObstacles(const v1::Obstacles& proto, std::string_view field_view) {
   const std::string field(field_view);
   std::int64_t corners = 4 * static_cast<std::int64_t>(proto.segments_size());
   for (const v1::Polygon& p : proto.polygons()) corners += p.vertices_size();
@@ -113,8 +113,6 @@ absl::StatusOr<ObstacleMap> ObstaclesFromProto(const v1::Obstacles& proto, std::
     return absl::InvalidArgumentError(absl::StrCat(
         field, ": ", corners, " corners (polygon vertices + 4 per segment), at most ", kMaxObstacleCorners));
   }
-  ObstacleMap map;
-  map.polygons.reserve(proto.polygons_size());
   for (int i = 0; i < proto.polygons_size(); ++i) {
     const v1::Polygon& p = proto.polygons(i);
     const std::string f = absl::StrCat(field, ".polygons[", i, "]");
@@ -122,46 +120,28 @@ absl::StatusOr<ObstacleMap> ObstaclesFromProto(const v1::Obstacles& proto, std::
       return absl::InvalidArgumentError(
           absl::StrCat(f, ".vertices: ", p.vertices_size(), " vertices, need 3..", kMaxPolygonVertices));
     }
-    Polygon polygon;
-    for (int k = 0; k < p.vertices_size(); ++k) {
-      const Vec2 v(p.vertices(k).x(), p.vertices(k).y());
-      if (!v.allFinite()) return absl::InvalidArgumentError(absl::StrCat(f, ".vertices[", k, "]: not finite"));
-      polygon.vertices.push_back(v);
+    const Polygon polygon = convert::PolygonFromProto(p);
+    for (size_t k = 0; k < polygon.vertices.size(); ++k) {
+      if (!polygon.vertices[k].allFinite()) {
+        return absl::InvalidArgumentError(absl::StrCat(f, ".vertices[", k, "]: not finite"));
+      }
     }
     if (!IsConvexCcw(polygon) || std::abs(TotalTurning(polygon) - 2.0 * M_PI) > 1e-6) {
       return absl::InvalidArgumentError(absl::StrCat(f, ": not a convex polygon with counter-clockwise vertices"));
     }
-    map.polygons.push_back(std::move(polygon));
   }
-  map.segments.reserve(proto.segments_size());
   for (int i = 0; i < proto.segments_size(); ++i) {
     const v1::Segment& s = proto.segments(i);
-    Segment segment{Vec2(s.a().x(), s.a().y()), Vec2(s.b().x(), s.b().y())};
-    if (!segment.a.allFinite() || !segment.b.allFinite()) {
+    if (!convert::Vec2FromProto(s.a()).allFinite() || !convert::Vec2FromProto(s.b()).allFinite()) {
       return absl::InvalidArgumentError(absl::StrCat(field, ".segments[", i, "]: not finite"));
     }
-    map.segments.push_back(segment);
   }
-  return map;
+  return absl::OkStatus();
 }
 
-void ObstaclesToProto(const ObstacleMap& map, v1::Obstacles* proto) {
-  proto->Clear();
-  for (const Polygon& polygon : map.polygons) {
-    v1::Polygon* p = proto->add_polygons();
-    for (const Vec2& v : polygon.vertices) {
-      v1::Vec2* out = p->add_vertices();
-      out->set_x(v.x());
-      out->set_y(v.y());
-    }
-  }
-  for (const Segment& segment : map.segments) {
-    v1::Segment* s = proto->add_segments();
-    s->mutable_a()->set_x(segment.a.x());
-    s->mutable_a()->set_y(segment.a.y());
-    s->mutable_b()->set_x(segment.b.x());
-    s->mutable_b()->set_y(segment.b.y());
-  }
+absl::StatusOr<ObstacleMap> ObstaclesFromProto(const v1::Obstacles& proto, std::string_view field) {
+  if (absl::Status s = CheckObstacles(proto, field); !s.ok()) return s;
+  return convert::ObstaclesFromProto(proto);
 }
 
 }  // namespace atom::server

@@ -1,5 +1,6 @@
-// EnvService conversions: CreateEnv's scenario, the spec, observations, step information and
-// Render's options and inline prediction.
+// EnvService request checks and conversions: CreateEnv's scenario, the spec's scenario fields,
+// reset options, actions, Render's options and inline prediction (observations and step
+// information are the library's, proto/convert/env.cc).
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -12,26 +13,6 @@
 #include "server/convert.h"
 
 namespace atom::server {
-namespace {
-
-void SetVec2(const Vec2& v, v1::Vec2* out) {
-  out->set_x(v.x());
-  out->set_y(v.y());
-}
-
-v1::AgentKind KindToProto(AgentKind kind) {
-  return kind == AgentKind::kRobot ? v1::AGENT_KIND_ROBOT : v1::AGENT_KIND_HUMAN;
-}
-
-void SetBox(std::initializer_list<int64_t> shape, const std::vector<float>& low, const std::vector<float>& high,
-            v1::BoxSpace* box) {
-  for (int64_t s : shape) box->add_shape(s);
-  box->set_dtype(v1::DTYPE_FLOAT32);
-  for (float v : low) box->add_low(v);
-  for (float v : high) box->add_high(v);
-}
-
-}  // namespace
 
 absl::StatusOr<env::ScenarioSpec> ScenarioFromRequest(const v1::CreateEnvRequest& request,
                                                       const ConvertLimits& limits) {
@@ -91,41 +72,24 @@ absl::StatusOr<env::ScenarioSpec> ScenarioFromRequest(const v1::CreateEnvRequest
 }
 
 void EnvSpecToProto(const env::EnvSpec& spec, const env::ScenarioSpec& scenario, v1::EnvSpec* proto) {
-  proto->Clear();
-  proto->set_scenario(spec.scenario);
+  convert::EnvSpecToProto(spec, proto);
   proto->set_description(scenario.description);
-  proto->set_dt(spec.dt);
-  proto->set_num_rounds(spec.num_rounds);
-  for (int m : spec.max_steps) proto->add_max_steps(static_cast<std::uint32_t>(std::max(0, m)));
-  proto->set_robot(spec.robot);
-  for (size_t i = 0; i < spec.agents.size(); ++i) {
-    const env::AgentInfo& a = spec.agents[i];
-    v1::AgentInfo* out = proto->add_agents();
-    out->set_name(a.name);
-    out->set_kind(KindToProto(a.kind));
-    out->set_radius(a.radius);
-    out->set_max_speed(a.max_speed);
-    if (i < scenario.agents.size()) {
-      const env::AgentSpec& s = scenario.agents[i];
-      SetVec2(s.start, out->mutable_start());
-      SetVec2(s.goal, out->mutable_goal());
-      if (s.belief_prior.has_value()) {
-        out->mutable_belief_prior()->set_v_max(s.belief_prior->v_max);
-        out->mutable_belief_prior()->set_preferred_distance(s.belief_prior->preferred_distance);
-      }
+  for (int i = 0; i < proto->agents_size() && i < static_cast<int>(scenario.agents.size()); ++i) {
+    const env::AgentSpec& s = scenario.agents[i];
+    v1::AgentInfo* out = proto->mutable_agents(i);
+    convert::Vec2ToProto(s.start, out->mutable_start());
+    convert::Vec2ToProto(s.goal, out->mutable_goal());
+    if (s.belief_prior.has_value()) {
+      out->mutable_belief_prior()->set_v_max(s.belief_prior->v_max);
+      out->mutable_belief_prior()->set_preferred_distance(s.belief_prior->preferred_distance);
     }
   }
-  SetBox({spec.observation_size}, spec.observation_low, spec.observation_high, proto->mutable_observation_space());
   v1::ObservationLayout* layout = proto->mutable_observation_layout();
   layout->set_header_size(env::kObsHeaderSize);
   layout->set_agent_stride(env::kObsPerAgent);
   for (const char* f : {"round", "step", "time"}) layout->add_header_fields(f);
   for (const char* f : {"px", "py", "vx", "vy", "gx", "gy", "radius", "kind"}) layout->add_agent_fields(f);
-  SetBox({spec.action_size}, spec.action_low, spec.action_high, proto->mutable_action_space());
-  proto->set_robot_max_speed(spec.robot_max_speed);
-  proto->set_goal_tolerance(spec.goal_tolerance);
-  proto->set_collision_distance(spec.collision_distance);
-  SceneToProto(env::MakeSceneSpec(scenario, 10), proto->mutable_scene());
+  convert::SceneToProto(env::MakeSceneSpec(scenario, 10), proto->mutable_scene());
   for (size_t i = 0; i < scenario.agents.size() && i < static_cast<size_t>(proto->scene().agents_size()); ++i) {
     // The prior a game predictor made from this scene starts from (SceneAgent.belief_prior).
     if (const auto& prior = scenario.agents[i].belief_prior; prior.has_value()) {
@@ -134,15 +98,9 @@ void EnvSpecToProto(const env::EnvSpec& spec, const env::ScenarioSpec& scenario,
       out->set_preferred_distance(prior->preferred_distance);
     }
   }
-  SetVec2(scenario.bounds.min, proto->mutable_bounds()->mutable_min());
-  SetVec2(scenario.bounds.max, proto->mutable_bounds()->mutable_max());
+  convert::Vec2ToProto(scenario.bounds.min, proto->mutable_bounds()->mutable_min());
+  convert::Vec2ToProto(scenario.bounds.max, proto->mutable_bounds()->mutable_max());
   proto->mutable_bounds()->set_solid(scenario.bounds.solid);
-  v1::RewardWeights* reward = proto->mutable_reward();
-  reward->set_progress(spec.reward.progress);
-  reward->set_time(spec.reward.time);
-  reward->set_collision(spec.reward.collision);
-  reward->set_goal(spec.reward.goal);
-  proto->set_collision_terminates(spec.collision_terminates);
 }
 
 absl::StatusOr<env::ResetOptions> ResetOptionsFromProto(const v1::ResetOptions& proto) {
@@ -168,72 +126,6 @@ absl::Status CheckAction(const v1::StepRequest& request) {
     }
   }
   return absl::OkStatus();
-}
-
-void ObservationToProto(const env::Observation& observation, v1::Observation* proto) {
-  proto->set_round(static_cast<std::uint32_t>(observation.round));
-  proto->set_step(static_cast<std::uint32_t>(observation.step));
-  proto->set_time(observation.time);
-  proto->mutable_flat()->Clear();
-  proto->mutable_flat()->Reserve(static_cast<int>(observation.flat.size()));
-  for (float v : observation.flat) proto->mutable_flat()->AddAlreadyReserved(v);
-  auto* agents = proto->mutable_agents();
-  agents->Clear();
-  for (const env::AgentObservation& a : observation.agents) {
-    v1::AgentObservation* out = agents->Add();
-    SetVec2(a.position, out->mutable_position());
-    SetVec2(a.velocity, out->mutable_velocity());
-    SetVec2(a.goal, out->mutable_goal());
-    out->set_radius(a.radius);
-    out->set_kind(KindToProto(a.kind));
-  }
-}
-
-void ResetInfoToProto(const env::ResetInfo& info, v1::ResetInfo* proto) {
-  proto->Clear();
-  proto->set_round(static_cast<std::uint32_t>(info.round));
-  proto->set_num_rounds(static_cast<std::uint32_t>(info.num_rounds));
-  proto->set_wrapped(info.wrapped);
-  proto->set_seed(info.seed);
-  proto->set_max_steps(static_cast<std::uint32_t>(std::max(0, info.max_steps)));
-  proto->set_label(info.label);
-  for (const std::string& b : info.behaviors) proto->add_behaviors(b);
-}
-
-void StepInfoToProto(const env::StepInfo& info, v1::StepInfo* proto) {
-  proto->set_round(static_cast<std::uint32_t>(info.round));
-  proto->set_step(static_cast<std::uint32_t>(info.step));
-  SetVec2(info.command, proto->mutable_command());
-  proto->set_action_clipped(info.action_clipped);
-  proto->set_safety_stop(info.safety_stop);
-  proto->set_robot_wall_contact(info.robot_wall_contact);
-  proto->mutable_collisions()->Clear();
-  for (const env::CollisionEvent& e : info.collisions) {
-    v1::CollisionEvent* out = proto->add_collisions();
-    out->set_step(static_cast<std::uint32_t>(e.step));
-    out->set_time(e.time);
-    out->set_a(static_cast<std::uint32_t>(e.a));
-    out->set_b(static_cast<std::uint32_t>(e.b));
-    out->set_distance(e.distance);
-    out->set_contact(e.contact);
-  }
-  proto->set_robot_human_collisions(static_cast<std::uint32_t>(info.robot_human_collisions));
-  proto->set_round_collisions(static_cast<std::uint32_t>(info.round_collisions));
-  proto->set_goal_distance(info.goal_distance);
-  proto->set_reached_goal(info.reached_goal);
-  proto->set_step_limit(info.step_limit);
-  proto->set_scripts_done(info.scripts_done);
-  proto->mutable_min_robot_distance()->Clear();
-  for (double d : info.min_robot_distance) proto->add_min_robot_distance(d);
-  auto* humans = proto->mutable_humans();
-  humans->Clear();
-  for (const env::HumanStatus& h : info.humans) {
-    v1::HumanStatus* out = humans->Add();
-    out->mutable_model()->assign(h.model.data(), h.model.size());
-    out->set_waiting(h.waiting);
-    out->set_finished(h.finished);
-    out->set_script_index(h.script_index);
-  }
 }
 
 absl::StatusOr<env::RenderOptions> RenderOptionsFromProto(const v1::RenderOptions& proto) {

@@ -1,4 +1,5 @@
-// PlannerService conversions: the planning problem, the planner's parameters, the plan.
+// PlannerService request checks: the planning problem (checked, then converted by the library),
+// the planner's parameters (a preset or the defaults with the request's fields applied), its work.
 #include <cmath>
 #include <string>
 
@@ -19,27 +20,17 @@ void Apply(bool has, double value, double* out) {
 }  // namespace
 
 absl::StatusOr<PlanningProblem> PlanningProblemFromProto(const v1::PlanRequest& request) {
-  PlanningProblem problem;
-  problem.robot.position = Vec2(request.robot().position().x(), request.robot().position().y());
-  problem.robot.velocity = Vec2(request.robot().velocity().x(), request.robot().velocity().y());
-  problem.goal = Vec2(request.goal().x(), request.goal().y());
   if (!(std::isfinite(request.robot_radius()) && request.robot_radius() >= 0.0)) {
     return Bad("robot_radius", "must be finite and >= 0");
   }
-  problem.robot_radius = request.robot_radius();
   if (!(std::isfinite(request.max_speed()) && request.max_speed() >= 0.0)) {
     return Bad("max_speed", "must be finite and >= 0");
   }
-  problem.max_speed = request.max_speed();
-  absl::StatusOr<ObstacleMap> obstacles = ObstaclesFromProto(request.obstacles(), "obstacles");
-  if (!obstacles.ok()) return obstacles.status();
-  problem.obstacles = *std::move(obstacles);
+  if (absl::Status s = CheckObstacles(request.obstacles(), "obstacles"); !s.ok()) return s;
   if (!(std::isfinite(request.dt()) && request.dt() > 0.0)) return Bad("dt", "must be finite and > 0");
-  problem.dt = request.dt();
   if (request.humans_size() > kMaxPlanHumans) {
     return Bad("humans", absl::StrCat(request.humans_size(), " entries, at most ", kMaxPlanHumans));
   }
-  problem.humans.resize(request.humans_size());
   for (int j = 0; j < request.humans_size(); ++j) {
     const v1::PredictedHuman& h = request.humans(j);
     const std::string f = absl::StrCat("humans[", j, "]");
@@ -48,13 +39,9 @@ absl::StatusOr<PlanningProblem> PlanningProblemFromProto(const v1::PlanRequest& 
       return Bad(f + ".path_xy", absl::StrCat(values, " values, need shape [K, 2] with K in 1..", kMaxPathKnots,
                                               " (an even number of values)"));
     }
-    PredictedHuman& out = problem.humans[j];
-    out.path.resize(values / 2);
-    for (int k = 0; k < values / 2; ++k) out.path[k] = Vec2(h.path_xy(2 * k), h.path_xy(2 * k + 1));
     if (!(std::isfinite(h.radius()) && h.radius() >= 0.0)) return Bad(f + ".radius", "must be finite and >= 0");
-    out.radius = h.radius();
-    out.agent = h.agent();
   }
+  PlanningProblem problem = convert::PlanningProblemFromProto(request);
   if (absl::Status s = ValidatePlanningProblem(problem); !s.ok()) return s;
   return problem;
 }
@@ -131,30 +118,6 @@ double PlanWork(const PlanningProblem& problem, const SamplingMpcParams& params)
   const double candidates =
       1.0 + families * static_cast<double>(params.num_headings) * static_cast<double>(params.speed_fractions.size());
   return candidates * params.rollout_steps * (1.0 + problem.humans.size() + edges);
-}
-
-void PlanToProto(const Plan& plan, v1::PlanResponse* proto) {
-  proto->mutable_velocity()->set_x(plan.velocity.x());
-  proto->mutable_velocity()->set_y(plan.velocity.y());
-  proto->mutable_trajectory_xy()->Clear();
-  proto->mutable_trajectory_xy()->Reserve(2 * static_cast<int>(plan.trajectory.size()));
-  for (const Vec2& p : plan.trajectory) {
-    proto->mutable_trajectory_xy()->AddAlreadyReserved(p.x());
-    proto->mutable_trajectory_xy()->AddAlreadyReserved(p.y());
-  }
-  proto->set_heading_index(plan.heading_index);
-  proto->set_speed_index(plan.speed_index);
-  proto->set_heading(plan.heading);
-  proto->set_speed(plan.speed);
-  v1::PlanCost* cost = proto->mutable_cost();
-  cost->set_goal(plan.cost.goal);
-  cost->set_social(plan.cost.social);
-  cost->set_wall(plan.cost.wall);
-  cost->set_total(plan.cost.total());
-  proto->set_status(plan.status == PlanStatus::kOk ? v1::PLAN_STATUS_OK : v1::PLAN_STATUS_INFEASIBLE);
-  proto->set_feasible(plan.status == PlanStatus::kOk);
-  proto->set_num_candidates(static_cast<std::uint32_t>(plan.num_candidates));
-  proto->set_num_feasible(static_cast<std::uint32_t>(plan.num_feasible));
 }
 
 }  // namespace atom::server

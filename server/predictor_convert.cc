@@ -1,6 +1,8 @@
-// PredictorService conversions: scenes, predictor configurations, observations, predictions.
+// PredictorService request checks: scenes and observations (checked, then converted by the
+// library), predictor configurations (the library defaults with the request's fields applied).
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <string>
 
 #include "absl/strings/str_cat.h"
@@ -285,58 +287,29 @@ absl::StatusOr<SceneSpec> SceneFromProto(const v1::Scene& proto, std::string_vie
   if (n < 1 || n > kMaxAgents) {
     return Bad(field + ".agents", absl::StrCat(n, " agents, need 1..", kMaxAgents));
   }
-  SceneSpec scene;
   bool any_human = false;
   for (int i = 0; i < n; ++i) {
     const v1::SceneAgent& a = proto.agents(i);
     const std::string f = absl::StrCat(field, ".agents[", i, "]");
-    switch (a.kind()) {
-      case v1::AGENT_KIND_ROBOT:
-        scene.kinds.push_back(AgentKind::kRobot);
-        break;
-      case v1::AGENT_KIND_HUMAN:
-        scene.kinds.push_back(AgentKind::kHuman);
-        any_human = true;
-        break;
-      default:
-        return Bad(f + ".kind", "must be AGENT_KIND_ROBOT or AGENT_KIND_HUMAN");
-    }
-    const Vec2 goal(a.goal().x(), a.goal().y());
-    if (!goal.allFinite()) return Bad(f + ".goal", "not finite");
-    scene.goals.push_back(goal);
+    const std::optional<AgentKind> kind = convert::AgentKindFromProto(a.kind());
+    if (!kind.has_value()) return Bad(f + ".kind", "must be AGENT_KIND_ROBOT or AGENT_KIND_HUMAN");
+    any_human = any_human || *kind == AgentKind::kHuman;
+    if (!convert::Vec2FromProto(a.goal()).allFinite()) return Bad(f + ".goal", "not finite");
     if (!(std::isfinite(a.radius()) && a.radius() >= 0.0)) return Bad(f + ".radius", "must be finite and >= 0");
-    scene.radii.push_back(a.radius());
     if (a.has_belief_prior()) {
       BehaviourParams unused;
       ATOM_RETURN_IF_ERROR(ApplyBehaviour(a.belief_prior(), f + ".belief_prior", &unused));
     }
   }
   if (!any_human) return Bad(field + ".agents", "no human to predict (every agent is a robot)");
-  absl::StatusOr<ObstacleMap> obstacles = ObstaclesFromProto(proto.obstacles(), field + ".obstacles");
-  if (!obstacles.ok()) return obstacles.status();
-  scene.obstacles = *std::move(obstacles);
+  ATOM_RETURN_IF_ERROR(CheckObstacles(proto.obstacles(), field + ".obstacles"));
   if (!(std::isfinite(proto.dt()) && proto.dt() > 0.0)) return Bad(field + ".dt", "must be finite and > 0");
-  scene.dt = proto.dt();
   if (proto.horizon() < 1 || proto.horizon() > static_cast<std::uint32_t>(kMaxHorizon)) {
     return Bad(field + ".horizon", absl::StrCat(proto.horizon(), ", need 1..", kMaxHorizon));
   }
-  scene.horizon = static_cast<int>(proto.horizon());
+  SceneSpec scene = convert::SceneFromProto(proto);
   if (absl::Status s = ValidateScene(scene); !s.ok()) return s;
   return scene;
-}
-
-void SceneToProto(const SceneSpec& scene, v1::Scene* proto) {
-  proto->Clear();
-  for (int i = 0; i < scene.num_agents(); ++i) {
-    v1::SceneAgent* a = proto->add_agents();
-    a->set_kind(scene.kinds[i] == AgentKind::kRobot ? v1::AGENT_KIND_ROBOT : v1::AGENT_KIND_HUMAN);
-    a->mutable_goal()->set_x(scene.goals[i].x());
-    a->mutable_goal()->set_y(scene.goals[i].y());
-    a->set_radius(scene.radii[i]);
-  }
-  ObstaclesToProto(scene.obstacles, proto->mutable_obstacles());
-  proto->set_dt(scene.dt);
-  proto->set_horizon(static_cast<std::uint32_t>(scene.horizon));
 }
 
 absl::StatusOr<PredictorConfig> PredictorConfigFromProto(const v1::PredictorConfig& proto, const SceneSpec& scene,
@@ -355,50 +328,13 @@ absl::StatusOr<JointObservation> JointObservationFromProto(const v1::JointObserv
                absl::StrCat(proto.agents_size(), " entries, the session's scene has ", scene.num_agents(), " agents"));
   }
   if (!std::isfinite(proto.time())) return Bad(field + ".time", "not finite");
-  JointObservation obs;
-  obs.time = proto.time();
-  obs.agents.resize(proto.agents_size());
   for (int i = 0; i < proto.agents_size(); ++i) {
     const v1::AgentState& a = proto.agents(i);
-    obs.agents[i].position = Vec2(a.position().x(), a.position().y());
-    obs.agents[i].velocity = Vec2(a.velocity().x(), a.velocity().y());
-    if (!obs.agents[i].position.allFinite() || !obs.agents[i].velocity.allFinite()) {
+    if (!convert::Vec2FromProto(a.position()).allFinite() || !convert::Vec2FromProto(a.velocity()).allFinite()) {
       return Bad(absl::StrCat(field, ".agents[", i, "]"), "position or velocity not finite");
     }
   }
-  return obs;
-}
-
-void PredictionToProto(const Prediction& prediction, const SceneSpec& scene, v1::Prediction* proto) {
-  auto* trajectories = proto->mutable_trajectories();
-  trajectories->Clear();
-  for (size_t i = 0; i < prediction.trajectories.size(); ++i) {
-    v1::AgentTrajectory* t = trajectories->Add();
-    t->set_agent(static_cast<std::uint32_t>(i));
-    const bool robot = i < scene.kinds.size() && scene.kinds[i] == AgentKind::kRobot;
-    t->set_kind(robot ? v1::AGENT_KIND_ROBOT : v1::AGENT_KIND_HUMAN);
-    auto* xy = t->mutable_xy();
-    xy->Clear();
-    xy->Reserve(2 * static_cast<int>(prediction.trajectories[i].size()));
-    for (const Vec2& p : prediction.trajectories[i]) {
-      xy->AddAlreadyReserved(p.x());
-      xy->AddAlreadyReserved(p.y());
-    }
-  }
-  proto->mutable_theta_mean()->Clear();
-  for (Eigen::Index k = 0; k < prediction.theta_mean.size(); ++k) proto->add_theta_mean(prediction.theta_mean[k]);
-  proto->mutable_theta_cov()->Clear();
-  for (Eigen::Index r = 0; r < prediction.theta_cov.rows(); ++r) {
-    for (Eigen::Index c = 0; c < prediction.theta_cov.cols(); ++c) proto->add_theta_cov(prediction.theta_cov(r, c));
-  }
-  v1::SolverSummary* s = proto->mutable_solver();
-  s->set_status(prediction.solver.status);
-  s->set_iterations(static_cast<std::uint32_t>(std::max(0, prediction.solver.iterations)));
-  s->set_residual(prediction.solver.residual);
-  s->set_unconverged_sigma_solves(static_cast<std::uint32_t>(std::max(0, prediction.solver.unconverged_sigma_solves)));
-  s->set_message(prediction.solver.message);
-  s->set_step_norm(prediction.solver.step_norm);
-  proto->set_wall_time_s(prediction.wall_time_s);
+  return convert::JointObservationFromProto(proto);
 }
 
 }  // namespace atom::server

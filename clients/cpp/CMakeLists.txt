@@ -12,7 +12,8 @@ add_library(atom_client
 # also runs them in-process links AtomGym::algorithms / AtomGym::env itself).
 target_include_directories(atom_client PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(atom_client
-  PUBLIC atom_api atom_env_api atom_services_proto gRPC::grpc++ absl::status absl::statusor absl::time absl::strings
+  PUBLIC atom_api atom_env_api atom_proto_convert atom_services_proto gRPC::grpc++ absl::status absl::statusor
+         absl::time absl::strings
   PRIVATE $<BUILD_INTERFACE:atom_warnings> absl::str_format)
 set_target_properties(atom_client PROPERTIES EXPORT_NAME client)
 add_library(AtomGym::client ALIAS atom_client)

@@ -1,48 +1,36 @@
-// Client-side conversions between the proto messages and the plain structs of env/ and atom/.
-// Plain → proto for requests (every parameter set explicitly, so the server rebuilds exactly
-// the caller's configuration), proto → plain for responses (doubles copied bit for bit; shapes
-// checked, since a response may come from any implementation of the services).
+// Client-side conversions: the conversion library (proto/convert/convert.h) for requests and
+// responses, plus the shape checks of the responses whose shapes the client relies on (a
+// response may come from any implementation of the services).
 #pragma once
 
-#include <functional>
-#include <string_view>
-
 #include "absl/status/status.h"
-#include "atom/planner.h"
-#include "atom/predictor.h"
-#include "atom/predictors.h"
-#include "atom/v1/env.pb.h"
-#include "atom/v1/planner.pb.h"
-#include "atom/v1/predictor.pb.h"
-#include "env/env.h"
+#include "proto/convert/convert.h"
 
 namespace atom::client {
 
 // --- shared --------------------------------------------------------------------------------
-void ObstaclesToProto(const ObstacleMap& map, v1::Obstacles* proto);
-ObstacleMap ObstaclesFromProto(const v1::Obstacles& proto);
-void SceneToProto(const SceneSpec& scene, v1::Scene* proto);
-SceneSpec SceneFromProto(const v1::Scene& proto);
+using convert::ObstaclesFromProto;
+using convert::ObstaclesToProto;
+using convert::SceneFromProto;
+using convert::SceneToProto;
 
 // --- env -----------------------------------------------------------------------------------
-env::EnvSpec EnvSpecFromProto(const v1::EnvSpec& proto);
-// Reuses *out's buffers.
-void ObservationFromProto(const v1::Observation& proto, env::Observation* out);
-void ResetInfoFromProto(const v1::ResetInfo& proto, env::ResetInfo* out);
-// `intern` turns a behaviour-model name into a string_view that outlives *out.
-void StepInfoFromProto(const v1::StepInfo& proto, const std::function<std::string_view(const std::string&)>& intern,
-                       env::StepInfo* out);
+using convert::EnvSpecFromProto;
+using convert::ObservationFromProto;
+using convert::ResetInfoFromProto;
+using convert::StepInfoFromProto;
 
 // --- predictor -----------------------------------------------------------------------------
-// Every field of the config explicitly (the server then uses exactly these values).
-void PredictorConfigToProto(const PredictorConfig& config, v1::PredictorConfig* proto);
-void JointObservationToProto(const JointObservation& obs, v1::JointObservation* proto);
-// InvalidArgument/Internal if the response's shapes do not match the scene.
+using convert::JointObservationToProto;
+using convert::PredictorConfigToProto;
+// Internal if the response's shapes do not match the scene: one trajectory per agent, each of
+// even length, theta_cov of theta_mean's size squared.
 absl::Status PredictionFromProto(const v1::Prediction& proto, int step, const SceneSpec& scene, Prediction* out);
 
 // --- planner -------------------------------------------------------------------------------
-void PlanningProblemToProto(const PlanningProblem& problem, v1::PlanRequest* proto);
-void SamplingMpcParamsToProto(const SamplingMpcParams& params, v1::SamplingMpcConfig* proto);
+using convert::PlanningProblemToProto;
+using convert::SamplingMpcParamsToProto;
+// Internal if trajectory_xy has an odd length.
 absl::Status PlanFromProto(const v1::PlanResponse& proto, Plan* out);
 
 }  // namespace atom::client
