@@ -122,6 +122,8 @@ struct PlanCost {
   double social = 0.0;
   double wall = 0.0;
   double total() const { return goal + social + wall; }
+
+  bool operator==(const PlanCost&) const = default;
 };
 
 struct Plan {
@@ -137,6 +139,8 @@ struct Plan {
   int num_feasible = 0;
 
   bool infeasible() const { return status == PlanStatus::kInfeasible; }
+
+  bool operator==(const Plan&) const = default;
 };
 
 // The planner interface. A planner may keep workspaces between calls but no memory of past

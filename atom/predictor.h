@@ -32,6 +32,8 @@ struct SceneSpec {
   int horizon = 10;  // predicted steps after knot 0
 
   int num_agents() const { return static_cast<int>(kinds.size()); }
+
+  bool operator==(const SceneSpec&) const = default;
 };
 
 // Joint observation at one instant.
@@ -49,6 +51,8 @@ struct SolverSummary {
   double step_norm = 0.0;            // the last LQ step's largest state change: the distance to the fixed point
   int unconverged_sigma_solves = 0;  // AToM: sigma-point solves of this step's update that did not converge
   std::string message;               // why a solve or the belief update failed; "" if nothing did
+
+  bool operator==(const SolverSummary&) const = default;
 };
 
 struct Prediction {

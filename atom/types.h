@@ -3,6 +3,9 @@
 // Frames and units: one fixed 2-D world frame, metres, seconds, m/s. Agents are indexed
 // 0..N-1 in the order of the scenario; index conventions for trajectories are stated where
 // they are declared (knot 0 is always "now").
+//
+// The value types here and in env/ compare with a defaulted operator==: field by field and
+// exact (doubles with ==), the equality the parity tests between in-process and remote runs ask.
 #pragma once
 
 #include <cstdint>
@@ -23,17 +26,23 @@ std::string_view AgentKindName(AgentKind kind);
 struct AgentState {
   Vec2 position = Vec2::Zero();
   Vec2 velocity = Vec2::Zero();
+
+  bool operator==(const AgentState&) const = default;
 };
 
 // A static line segment (a wall edge).
 struct Segment {
   Vec2 a = Vec2::Zero();
   Vec2 b = Vec2::Zero();
+
+  bool operator==(const Segment&) const = default;
 };
 
 // A static convex polygon, vertices counter-clockwise (a wall block or an obstacle).
 struct Polygon {
   std::vector<Vec2> vertices;
+
+  bool operator==(const Polygon&) const = default;
 };
 
 // Everything static in the world that agents must keep away from.
@@ -42,6 +51,8 @@ struct ObstacleMap {
   std::vector<Segment> segments;
 
   bool empty() const { return polygons.empty() && segments.empty(); }
+
+  bool operator==(const ObstacleMap&) const = default;
 };
 
 // A 2-D polyline in time: point k is the position at time t0 + k*dt.

@@ -78,6 +78,8 @@ struct AgentInfo {
   AgentKind kind = AgentKind::kHuman;
   double radius = 0.0;
   double max_speed = 0.0;  // 0 = no cap
+
+  bool operator==(const AgentInfo&) const = default;
 };
 
 struct EnvSpec {
@@ -97,6 +99,8 @@ struct EnvSpec {
   bool collision_terminates = false;  // a robot–human collision terminates the episode
   RewardSpec reward;                  // the reward weights (see "Reward of a step" above)
   std::vector<int> max_steps;         // per round, 0 = no fixed cap
+
+  bool operator==(const EnvSpec&) const = default;
 };
 
 struct AgentObservation {
@@ -105,6 +109,8 @@ struct AgentObservation {
   Vec2 goal = Vec2::Zero();
   double radius = 0.0;
   AgentKind kind = AgentKind::kHuman;
+
+  bool operator==(const AgentObservation&) const = default;
 };
 
 struct Observation {
@@ -113,6 +119,8 @@ struct Observation {
   double time = 0.0;
   std::vector<AgentObservation> agents;
   std::vector<float> flat;  // layout above
+
+  bool operator==(const Observation&) const = default;
 };
 
 struct CollisionEvent {
@@ -121,6 +129,8 @@ struct CollisionEvent {
   int a = 0, b = 0;       // agent indices, a < b
   double distance = 0.0;  // centre distance when it began
   bool contact = false;   // Box2D reported touching (else: closer than collision_distance)
+
+  bool operator==(const CollisionEvent&) const = default;
 };
 
 struct HumanStatus {
@@ -128,6 +138,8 @@ struct HumanStatus {
   bool waiting = false;    // held position to yield during the step
   bool finished = true;    // script and waiting steps exhausted (always true: force models)
   int script_index = -1;
+
+  bool operator==(const HumanStatus&) const = default;
 };
 
 struct StepInfo {
@@ -150,6 +162,8 @@ struct StepInfo {
   bool step_limit = false;          // max_steps reached
   bool scripts_done = false;        // every scripted human finished
   std::vector<HumanStatus> humans;  // per agent (robot entry unused)
+
+  bool operator==(const StepInfo&) const = default;
 };
 
 struct ResetInfo {
@@ -160,6 +174,8 @@ struct ResetInfo {
   int max_steps = 0;  // this round's fixed cap (0: none)
   std::string label;
   std::vector<std::string> behaviors;  // per agent: model name ("" for the robot)
+
+  bool operator==(const ResetInfo&) const = default;
 };
 
 struct ResetOptions {

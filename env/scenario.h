@@ -50,6 +50,8 @@ inline constexpr double kDefaultRadius = 0.25;
 struct BeliefPrior {
   double v_max = 0.0;               // m/s
   double preferred_distance = 0.0;  // m
+
+  bool operator==(const BeliefPrior&) const = default;
 };
 
 inline constexpr double kBoundsSlabThickness = 1.0;  // m
@@ -138,6 +140,8 @@ struct RewardSpec {
   double time = 0.1;
   double collision = 5.0;
   double goal = 10.0;
+
+  bool operator==(const RewardSpec&) const = default;
 };
 
 struct RobotSafetySpec {

@@ -640,16 +640,8 @@ TEST(SamplingMpcPlannerTest, DeterministicAcrossInstancesAndHistory) {
   const Plan again = MustPlan(*b, corridor);
   MustPlan(*a, other);
   const Plan third = MustPlan(*a, corridor);
-  for (const Plan* p : {&again, &third}) {
-    EXPECT_EQ(p->velocity, first.velocity);
-    EXPECT_EQ(p->trajectory, first.trajectory);
-    EXPECT_EQ(p->heading_index, first.heading_index);
-    EXPECT_EQ(p->speed_index, first.speed_index);
-    EXPECT_EQ(p->cost.goal, first.cost.goal);
-    EXPECT_EQ(p->cost.social, first.cost.social);
-    EXPECT_EQ(p->cost.wall, first.cost.wall);
-    EXPECT_EQ(p->num_feasible, first.num_feasible);
-  }
+  EXPECT_TRUE(again == first);
+  EXPECT_TRUE(third == first);
   ASSERT_EQ(b->candidates().size(), table.size());
   for (size_t c = 0; c < table.size(); ++c) {
     EXPECT_EQ(b->candidates()[c].velocity, table[c].velocity);

@@ -44,45 +44,8 @@ TEST_P(EnvClientTest, SpecAndSceneMatchTheInProcessEnv) {
   ASSERT_TRUE(remote.ok()) << remote.status();
   const env::EnvSpec& a = local->Spec();
   const env::EnvSpec& b = (*remote)->Spec();
-  EXPECT_EQ(a.scenario, b.scenario);
-  EXPECT_EQ(a.dt, b.dt);
-  EXPECT_EQ(a.num_rounds, b.num_rounds);
-  EXPECT_EQ(a.robot, b.robot);
-  ASSERT_EQ(a.agents.size(), b.agents.size());
-  for (size_t i = 0; i < a.agents.size(); ++i) {
-    EXPECT_EQ(a.agents[i].name, b.agents[i].name);
-    EXPECT_EQ(a.agents[i].kind, b.agents[i].kind);
-    EXPECT_EQ(a.agents[i].radius, b.agents[i].radius);
-    EXPECT_EQ(a.agents[i].max_speed, b.agents[i].max_speed);
-  }
-  EXPECT_EQ(a.observation_size, b.observation_size);
-  EXPECT_EQ(a.observation_low, b.observation_low);
-  EXPECT_EQ(a.observation_high, b.observation_high);
-  EXPECT_EQ(a.action_size, b.action_size);
-  EXPECT_EQ(a.action_low, b.action_low);
-  EXPECT_EQ(a.action_high, b.action_high);
-  EXPECT_EQ(a.robot_max_speed, b.robot_max_speed);
-  EXPECT_EQ(a.goal_tolerance, b.goal_tolerance);
-  EXPECT_EQ(a.collision_distance, b.collision_distance);
-  EXPECT_EQ(a.max_steps, b.max_steps);
-  for (int horizon : {1, 10, 25}) {
-    const SceneSpec x = local->MakeScene(horizon);
-    const SceneSpec y = (*remote)->MakeScene(horizon);
-    EXPECT_EQ(x.kinds, y.kinds);
-    EXPECT_EQ(x.goals, y.goals);
-    EXPECT_EQ(x.radii, y.radii);
-    EXPECT_EQ(x.dt, y.dt);
-    EXPECT_EQ(x.horizon, y.horizon);
-    ASSERT_EQ(x.obstacles.polygons.size(), y.obstacles.polygons.size());
-    for (size_t p = 0; p < x.obstacles.polygons.size(); ++p) {
-      EXPECT_EQ(x.obstacles.polygons[p].vertices, y.obstacles.polygons[p].vertices);
-    }
-    ASSERT_EQ(x.obstacles.segments.size(), y.obstacles.segments.size());
-    for (size_t s = 0; s < x.obstacles.segments.size(); ++s) {
-      EXPECT_EQ(x.obstacles.segments[s].a, y.obstacles.segments[s].a);
-      EXPECT_EQ(x.obstacles.segments[s].b, y.obstacles.segments[s].b);
-    }
-  }
+  EXPECT_TRUE(a == b);
+  for (int horizon : {1, 10, 25}) EXPECT_TRUE(local->MakeScene(horizon) == (*remote)->MakeScene(horizon)) << horizon;
   // The scenario's belief priors reach the client (the AToM prior θ of each agent).
   ASSERT_EQ((*remote)->belief_priors().size(), a.agents.size());
   for (size_t i = 0; i < a.agents.size(); ++i) {
@@ -108,7 +71,7 @@ TEST_P(EnvClientTest, ResetWithoutOptionsWalksTheRoundsLikeTheInProcessEnv) {
     EXPECT_EQ(a->info->round, b->info->round);
     EXPECT_EQ(a->info->wrapped, b->info->wrapped);
     EXPECT_EQ(a->info->seed, b->info->seed);
-    testing::ExpectSameObservation(*a->observation, *b->observation);
+    EXPECT_TRUE(*a->observation == *b->observation);
   }
 }
 

@@ -15,21 +15,6 @@
 namespace atom {
 namespace {
 
-void ExpectSamePlan(const Plan& a, const Plan& b) {
-  EXPECT_EQ(a.velocity, b.velocity);
-  EXPECT_EQ(a.trajectory, b.trajectory);
-  EXPECT_EQ(a.heading_index, b.heading_index);
-  EXPECT_EQ(a.speed_index, b.speed_index);
-  EXPECT_EQ(a.heading, b.heading);
-  EXPECT_EQ(a.speed, b.speed);
-  EXPECT_EQ(a.cost.goal, b.cost.goal);
-  EXPECT_EQ(a.cost.social, b.cost.social);
-  EXPECT_EQ(a.cost.wall, b.cost.wall);
-  EXPECT_EQ(a.status, b.status);
-  EXPECT_EQ(a.num_candidates, b.num_candidates);
-  EXPECT_EQ(a.num_feasible, b.num_feasible);
-}
-
 class PlannerClientTest : public testing::SharedServerTest<::testing::TestWithParam<std::string>> {};
 
 TEST_P(PlannerClientTest, PlansAlongARoundAreBitwiseEqual) {
@@ -57,11 +42,11 @@ TEST_P(PlannerClientTest, PlansAlongARoundAreBitwiseEqual) {
       absl::StatusOr<Plan> a = local->PlanStep(*problem);
       absl::StatusOr<Plan> b = explicit_params.PlanStep(*problem);
       ASSERT_TRUE(a.ok() && b.ok()) << b.status();
-      ExpectSamePlan(*a, *b);
+      EXPECT_TRUE(*a == *b);
       if (is_preset) {
         absl::StatusOr<Plan> c = preset.PlanStep(*problem);
         ASSERT_TRUE(c.ok()) << c.status();
-        ExpectSamePlan(*a, *c);
+        EXPECT_TRUE(*a == *c);
       }
       feasible += a->status == PlanStatus::kOk;
     }
@@ -88,7 +73,7 @@ TEST_F(PlannerClientTest, AnInfeasibleProblemIsAPlanNotAnError) {
   absl::StatusOr<Plan> a = local->PlanStep(p);
   absl::StatusOr<Plan> b = remote.Plan(p);
   ASSERT_TRUE(a.ok() && b.ok()) << b.status();
-  ExpectSamePlan(*a, *b);
+  EXPECT_TRUE(*a == *b);
 }
 
 }  // namespace

@@ -64,53 +64,6 @@ inline absl::StatusOr<EpisodeTrace> RunEpisode(env::EnvInterface& env, Predictor
   return trace;
 }
 
-// Exact (bitwise for finite values) equality of everything a gym client or the closed loop reads.
-inline void ExpectSameObservation(const env::Observation& a, const env::Observation& b) {
-  EXPECT_EQ(a.round, b.round);
-  EXPECT_EQ(a.step, b.step);
-  EXPECT_EQ(a.time, b.time);
-  EXPECT_EQ(a.flat, b.flat);
-  ASSERT_EQ(a.agents.size(), b.agents.size());
-  for (size_t i = 0; i < a.agents.size(); ++i) {
-    EXPECT_EQ(a.agents[i].position, b.agents[i].position) << "agent " << i << " step " << a.step;
-    EXPECT_EQ(a.agents[i].velocity, b.agents[i].velocity) << "agent " << i << " step " << a.step;
-    EXPECT_EQ(a.agents[i].goal, b.agents[i].goal);
-    EXPECT_EQ(a.agents[i].radius, b.agents[i].radius);
-    EXPECT_EQ(a.agents[i].kind, b.agents[i].kind);
-  }
-}
-
-inline void ExpectSameStepInfo(const env::StepInfo& a, const env::StepInfo& b) {
-  EXPECT_EQ(a.round, b.round);
-  EXPECT_EQ(a.step, b.step);
-  EXPECT_EQ(a.command, b.command);
-  EXPECT_EQ(a.action_clipped, b.action_clipped);
-  EXPECT_EQ(a.safety_stop, b.safety_stop);
-  EXPECT_EQ(a.robot_wall_contact, b.robot_wall_contact);
-  ASSERT_EQ(a.collisions.size(), b.collisions.size());
-  for (size_t i = 0; i < a.collisions.size(); ++i) {
-    EXPECT_EQ(a.collisions[i].step, b.collisions[i].step);
-    EXPECT_EQ(a.collisions[i].time, b.collisions[i].time);
-    EXPECT_EQ(a.collisions[i].a, b.collisions[i].a);
-    EXPECT_EQ(a.collisions[i].b, b.collisions[i].b);
-    EXPECT_EQ(a.collisions[i].distance, b.collisions[i].distance);
-    EXPECT_EQ(a.collisions[i].contact, b.collisions[i].contact);
-  }
-  EXPECT_EQ(a.robot_human_collisions, b.robot_human_collisions);
-  EXPECT_EQ(a.round_collisions, b.round_collisions);
-  EXPECT_EQ(a.goal_distance, b.goal_distance);
-  EXPECT_EQ(a.reached_goal, b.reached_goal);
-  EXPECT_EQ(a.step_limit, b.step_limit);
-  EXPECT_EQ(a.scripts_done, b.scripts_done);
-  ASSERT_EQ(a.humans.size(), b.humans.size());
-  for (size_t i = 0; i < a.humans.size(); ++i) {
-    EXPECT_EQ(a.humans[i].model, b.humans[i].model);
-    EXPECT_EQ(a.humans[i].waiting, b.humans[i].waiting);
-    EXPECT_EQ(a.humans[i].finished, b.humans[i].finished);
-    EXPECT_EQ(a.humans[i].script_index, b.humans[i].script_index);
-  }
-}
-
 inline void ExpectSamePrediction(const Prediction& a, const Prediction& b) {
   EXPECT_EQ(a.step, b.step);
   ASSERT_EQ(a.trajectories.size(), b.trajectories.size());
@@ -124,27 +77,21 @@ inline void ExpectSamePrediction(const Prediction& a, const Prediction& b) {
                                             << a.theta_mean.transpose() << "\n"
                                             << b.theta_mean.transpose();
   EXPECT_TRUE(a.theta_cov == b.theta_cov) << "step " << a.step;
-  EXPECT_EQ(a.solver.status, b.solver.status);
-  EXPECT_EQ(a.solver.iterations, b.solver.iterations);
-  EXPECT_EQ(a.solver.residual, b.solver.residual);
-  EXPECT_EQ(a.solver.unconverged_sigma_solves, b.solver.unconverged_sigma_solves);
-  EXPECT_EQ(a.solver.message, b.solver.message);
-  EXPECT_EQ(a.solver.step_norm, b.solver.step_norm);
+  EXPECT_TRUE(a.solver == b.solver) << "step " << a.step;
 }
 
+// Exact equality (the value types' operator==) of everything a gym client or the closed loop
+// reads; a prediction's wall time is not compared.
 inline void ExpectSameTrace(const EpisodeTrace& a, const EpisodeTrace& b) {
-  EXPECT_EQ(a.reset_info.round, b.reset_info.round);
-  EXPECT_EQ(a.reset_info.seed, b.reset_info.seed);
-  EXPECT_EQ(a.reset_info.label, b.reset_info.label);
-  EXPECT_EQ(a.reset_info.behaviors, b.reset_info.behaviors);
-  EXPECT_EQ(a.reset_info.max_steps, b.reset_info.max_steps);
+  EXPECT_TRUE(a.reset_info == b.reset_info);
   EXPECT_EQ(a.terminated, b.terminated);
   EXPECT_EQ(a.truncated, b.truncated);
   ASSERT_EQ(a.observations.size(), b.observations.size());
-  for (size_t k = 0; k < a.observations.size(); ++k) ExpectSameObservation(a.observations[k], b.observations[k]);
+  for (size_t k = 0; k < a.observations.size(); ++k)
+    EXPECT_TRUE(a.observations[k] == b.observations[k]) << "knot " << k;
   EXPECT_EQ(a.rewards, b.rewards);
   ASSERT_EQ(a.infos.size(), b.infos.size());
-  for (size_t k = 0; k < a.infos.size(); ++k) ExpectSameStepInfo(a.infos[k], b.infos[k]);
+  for (size_t k = 0; k < a.infos.size(); ++k) EXPECT_TRUE(a.infos[k] == b.infos[k]) << "step " << k;
   ASSERT_EQ(a.predictions.size(), b.predictions.size());
   for (size_t k = 0; k < a.predictions.size(); ++k) ExpectSamePrediction(a.predictions[k], b.predictions[k]);
 }

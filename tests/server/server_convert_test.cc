@@ -145,8 +145,7 @@ TEST(ServerConvertTest, ObstaclesRoundTripAndBadOnesNameTheirIndex) {
   client::ObstaclesToProto(map, &proto);
   absl::StatusOr<ObstacleMap> back = server::ObstaclesFromProto(proto, "obstacles");
   ASSERT_TRUE(back.ok());
-  EXPECT_EQ(back->polygons[0].vertices, map.polygons[0].vertices);
-  EXPECT_EQ(back->segments[0].b, map.segments[0].b);
+  EXPECT_TRUE(*back == map);
   proto.mutable_polygons(0)->mutable_vertices()->SwapElements(0, 2);
   proto.mutable_polygons(0)->mutable_vertices()->SwapElements(1, 3);
   EXPECT_TRUE(server::ObstaclesFromProto(proto, "obstacles").ok());  // still CCW after a rotation by two
@@ -194,13 +193,8 @@ TEST(ServerConvertTest, EnvSpecRoundTripsRewardsTerminationBoundsAndPriors) {
       EXPECT_EQ(a.belief_prior().preferred_distance(), prior->preferred_distance);
     }
     const env::EnvSpec back = client::EnvSpecFromProto(proto);
-    EXPECT_EQ(back.collision_terminates, scenario.collision_terminates);
-    EXPECT_EQ(back.reward.progress, scenario.reward.progress);
-    EXPECT_EQ(back.reward.time, scenario.reward.time);
-    EXPECT_EQ(back.reward.collision, scenario.reward.collision);
-    EXPECT_EQ(back.reward.goal, scenario.reward.goal);
-    EXPECT_EQ(back.action_high, env->Spec().action_high);
-    EXPECT_EQ(back.action_low, env->Spec().action_low);
+    EXPECT_TRUE(back.reward == scenario.reward);
+    EXPECT_TRUE(back == env->Spec());
   }
 }
 
