@@ -2,12 +2,14 @@
 #  1. `cmake --install BUILD_DIR --prefix WORK_DIR/prefix` succeeds and the installed package
 #     files name no path of the source or build tree;
 #  2. downstream/ configures with CMAKE_PREFIX_PATH = that prefix alone (find_package(AtomGym)),
-#     builds, and its three programs run and report success (embedded_server serves on a free
+#     builds, and its four programs run and report success (embedded_server serves on a free
 #     loopback port);
 #  3. AtomGym::client's declared link closure holds neither AtomGym::algorithms, AtomGym::env nor
 #     box2d::box2d (downstream/CMakeLists.txt), and client_only, which links it alone, needs no
 #     Box2D library and holds no symbol of the game solver, the predictors, the planner or the
-#     simulator.
+#     simulator;
+#  4. AtomGym::proto_convert's declared link closure holds no gRPC either, and convert_only, which
+#     links it alone, needs no gRPC library.
 foreach(var BUILD_DIR SOURCE_DIR DOWNSTREAM_DIR WORK_DIR GENERATOR CXX_COMPILER C_COMPILER)
   if(NOT DEFINED ${var})
     message(FATAL_ERROR "install_downstream.cmake: -D${var}=... missing")
@@ -46,7 +48,7 @@ run("configuring downstream" ${CMAKE_COMMAND} -S ${DOWNSTREAM_DIR} -B ${WORK_DIR
 string(REGEX MATCH "AtomGym::client links: [^\n]*" closure "${run_output}")
 message(STATUS "${closure}")
 run("building downstream" ${CMAKE_COMMAND} --build ${WORK_DIR}/build)
-foreach(program downstream embedded_server client_only)
+foreach(program downstream embedded_server client_only convert_only)
   run("running ${program}" ${WORK_DIR}/build/${program})
   if(NOT run_output MATCHES "${program}: ok")
     message(FATAL_ERROR "${program} did not report success:\n${run_output}")
@@ -66,3 +68,7 @@ foreach(symbol "atom::IlqGameSolver::" "atom::AtomPredictor::" "atom::MakePredic
     message(FATAL_ERROR "client_only (AtomGym::client alone) holds ${symbol}: the client target is not light")
   endif()
 endforeach()
+run("readelf convert_only" readelf -d ${WORK_DIR}/build/convert_only)
+if(run_output MATCHES "grpc|box2d")
+  message(FATAL_ERROR "convert_only (AtomGym::proto_convert alone) needs gRPC or Box2D:\n${run_output}")
+endif()

@@ -17,7 +17,7 @@ int main() {
   atom::v1::Scene wire;
   atom::client::SceneToProto(scene, &wire);
   const atom::SceneSpec back = atom::client::SceneFromProto(wire);
-  if (back.num_agents() != 2 || back.goals[1] != scene.goals[1] || back.horizon != 8 || back.dt != 0.5) {
+  if (back != scene) {
     std::printf("client_only: FAILED: scene round trip\n");
     return 1;
   }
