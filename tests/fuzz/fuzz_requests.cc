@@ -17,32 +17,13 @@
 #include "atom/v1/predictor.pb.h"
 #include "server/convert.h"
 #include "tests/fuzz/fuzz_common.h"
+#include "tests/fuzz/request_types.h"
 
 namespace atom::fuzz {
 namespace {
 
 using google::protobuf::Message;
 using server::ConvertLimits;
-
-// Index = the first byte of an input (mod the count). Append only: the corpus depends on it.
-enum RequestType : std::uint8_t {
-  kListScenarios,
-  kCreateEnv,
-  kReset,
-  kStep,
-  kCloseEnv,
-  kRender,
-  kCreateVectorEnv,
-  kVectorReset,
-  kVectorStep,
-  kCloseVectorEnv,
-  kListPredictors,
-  kCreateSession,
-  kObserve,
-  kCloseSession,
-  kPlan,
-  kNumRequestTypes
-};
 
 std::unique_ptr<Message> NewRequest(RequestType type) {
   switch (type) {

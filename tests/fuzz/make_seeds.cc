@@ -18,11 +18,13 @@
 #include "env/scenario_loader.h"
 #include "google/protobuf/text_format.h"
 #include "server/convert.h"
+#include "tests/fuzz/request_types.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 using namespace atom;
+using namespace atom::fuzz;
 
 void Write(const fs::path& path, const std::string& bytes) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
@@ -59,24 +61,6 @@ int main(int argc, char** argv) {
     Write(scenarios / (name + ".binpb"), proto.SerializeAsString());
   }
 
-  // Type bytes: the RequestType enum of fuzz_requests.cc.
-  enum : std::uint8_t {
-    kListScenarios,
-    kCreateEnv,
-    kReset,
-    kStep,
-    kCloseEnv,
-    kRender,
-    kCreateVectorEnv,
-    kVectorReset,
-    kVectorStep,
-    kCloseVectorEnv,
-    kListPredictors,
-    kCreateSession,
-    kObserve,
-    kCloseSession,
-    kPlan
-  };
   absl::StatusOr<env::Env> env = env::MakeEnv("exchange");
   if (!env.ok() || !env->Reset(std::uint64_t{0}).ok()) return 1;
   const std::string id = "env-0123456789abcdef";

@@ -11,7 +11,7 @@ if ! command -v clang-format >/dev/null; then
   echo "format_check: clang-format is not installed (deploy/install-deps.sh lint installs it)" >&2
   exit 1
 fi
-mapfile -d '' files < <(find atom env server clients tests bench -type f \( -name '*.cc' -o -name '*.h' \) -print0 | sort -z)
+mapfile -d '' files < <(find atom env server clients tests bench proto -type f \( -name '*.cc' -o -name '*.h' \) -print0 | sort -z)
 if [[ $fix == --fix ]]; then
   clang-format --style=file -i "${files[@]}"
   exit 0
