@@ -166,6 +166,8 @@ enum class HeadingFrame : std::uint8_t {
 //   a candidate (it falls between 24 and 25), which makes it zigzag.
 // - rollouts stop at the goal distance, and the hard checks (the authors have none in the MPC).
 // - the wall cost is a clearance hinge, not the authors' per-scenario x/y boxes.
+// A scenario's own tuning (the paper's doorway values) is carried by the scenario (scenario.proto
+// PlannerPreset; env::BuiltinPlannerParams), not by this library.
 struct SamplingMpcParams {
   int num_headings = 49;  // H, evenly spread over 360°; 99 for doorway (the paper)
   HeadingFrame heading_frame = HeadingFrame::kGoal;
@@ -207,12 +209,6 @@ struct SamplingMpcParams {
 // empty speed_fractions (> 32 entries) or a fraction ∉ (0, 1], a negative or non-finite
 // weight, margin or distance, a non-positive sigma, a negative static_speed.
 absl::Status ValidateSamplingMpcParams(const SamplingMpcParams& params);
-
-// The paper's per-scenario settings (docs/authors-code.md §1.7): "exchange" and "corridor" 49 headings, wall
-// weight 1.0; "doorway" 99 headings, wall weight 4.0, wall_hard_margin 0.1 (so the planner
-// never proposes a point inside the authors' lower-wall keep-out box x ∈ [1.8, 3],
-// y ≤ 1.95, which the env's safety layer would refuse). NotFound for other names.
-absl::StatusOr<SamplingMpcParams> PaperMpcParams(std::string_view scenario);
 
 enum class Rejection : std::uint8_t {
   kNone = 0,   // feasible

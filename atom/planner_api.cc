@@ -194,17 +194,4 @@ absl::Status ValidateSamplingMpcParams(const SamplingMpcParams& p) {
   return absl::OkStatus();
 }
 
-absl::StatusOr<SamplingMpcParams> PaperMpcParams(std::string_view scenario) {
-  SamplingMpcParams params;
-  if (scenario == "exchange" || scenario == "corridor") return params;
-  if (scenario == "doorway") {
-    params.num_headings = 99;
-    params.wall_weight = 4.0;
-    params.wall_hard_margin = 0.1;
-    return params;
-  }
-  return absl::NotFoundError(absl::StrCat("no paper planner parameters for scenario '", std::string(scenario),
-                                          "' (exchange, corridor, doorway)"));
-}
-
 }  // namespace atom

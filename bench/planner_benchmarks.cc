@@ -1,6 +1,7 @@
 // BM_PlannerStep/<scenario>: one SamplingMpcPlanner::PlanStepInto (all candidates rolled out,
 // checked and costed) on a mid-round state of the scenario with constant-velocity predictions
-// (11 knots, dt = 1 s), the paper's parameters for the scenario (PaperMpcParams).
+// (11 knots, dt = 1 s), the paper's parameters for the scenario (env::BuiltinPlannerParams: the
+// scenario file's planner preset).
 //   exchange  49 headings × 4 speeds + stop, 1 human, no walls
 //   corridor  49 headings × 4 speeds + stop, 2 humans, two wall blocks
 //   doorway   99 headings × 4 speeds + stop, 1 human, two wall blocks
@@ -11,6 +12,7 @@
 
 #include "atom/geometry.h"
 #include "atom/planner.h"
+#include "env/scenario_loader.h"
 
 namespace {
 
@@ -47,7 +49,7 @@ atom::PlanningProblem Problem(const std::string& scenario) {
 }
 
 void BM_PlannerStep(benchmark::State& state, const char* scenario) {
-  absl::StatusOr<atom::SamplingMpcParams> params = atom::PaperMpcParams(scenario);
+  absl::StatusOr<atom::SamplingMpcParams> params = atom::env::BuiltinPlannerParams(scenario);
   if (!params.ok()) {
     state.SkipWithError(std::string(params.status().message()).c_str());
     return;

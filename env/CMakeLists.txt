@@ -1,11 +1,10 @@
 # env: the simulated world (Box2D), scenarios, behaviour models, the gym-style Env.
 # Knows nothing of gRPC; the scenario proto is converted to plain structs in the loader.
 
-# The built-in scenario files, embedded into the library (binaries work from any directory).
-set(ATOM_SCENARIO_FILES
-  ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/exchange.textproto
-  ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/corridor.textproto
-  ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/doorway.textproto)
+# The built-in scenarios: every file of env/scenarios, embedded into the library (binaries work
+# from any directory). A new file is picked up at the next build (CONFIGURE_DEPENDS); the
+# listing order is the files' list_order field, not the glob's.
+file(GLOB ATOM_SCENARIO_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/*.textproto)
 set(ATOM_BUILTIN_SCENARIOS_CC ${CMAKE_CURRENT_BINARY_DIR}/builtin_scenarios.cc)
 add_custom_command(
   OUTPUT ${ATOM_BUILTIN_SCENARIOS_CC}
@@ -14,6 +13,21 @@ add_custom_command(
   DEPENDS ${ATOM_SCENARIO_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/embed_files.cmake
   COMMENT "Embedding the built-in scenarios"
   VERBATIM)
+
+# atom_embed_scenarios(TARGET file.textproto...): the files join the built-in set of TARGET's
+# process (named by their stems, listed by their list_order like the others), e.g. the tests'
+# fixture scenarios (tests/CMakeLists.txt). TARGET must be an executable linking atom_env.
+set(ATOM_EMBED_FILES_SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/embed_files.cmake CACHE INTERNAL "")
+function(atom_embed_scenarios target)
+  set(out ${CMAKE_CURRENT_BINARY_DIR}/${target}_scenarios.cc)
+  add_custom_command(
+    OUTPUT ${out}
+    COMMAND ${CMAKE_COMMAND} -DOUTPUT=${out} "-DINPUTS=${ARGN}" -DREGISTER=ON -P ${ATOM_EMBED_FILES_SCRIPT}
+    DEPENDS ${ARGN} ${ATOM_EMBED_FILES_SCRIPT}
+    COMMENT "Embedding extra scenarios into ${target}"
+    VERBATIM)
+  target_sources(${target} PRIVATE ${out})
+endfunction()
 
 # atom_env_api (AtomGym::env_api): header-only, the env's value types and interfaces that a client
 # of EnvService needs without the simulator: EnvSpec, Observation, StepInfo, ResetInfo,

@@ -1,5 +1,8 @@
-// The built-in scenario files, embedded at build time (generated builtin_scenarios.cc).
-// Internal to env/: use BuiltinScenarioText / LoadScenario (env/scenario_loader.h).
+// The scenario files embedded at build time: the built-in set env/scenarios/*.textproto (the
+// generated builtin_scenarios.cc defines kEmbeddedScenarios) and the files a binary adds with
+// atom_embed_scenarios (env/CMakeLists.txt; e.g. the tests' fixture scenarios), whose generated
+// source registers them during static initialisation.
+// Internal to env/: use BuiltinScenarioNames / BuiltinScenarioText / LoadScenario (env/scenario_loader.h).
 #pragma once
 
 #include <cstddef>
@@ -14,5 +17,9 @@ struct EmbeddedFile {
 
 extern const EmbeddedFile kEmbeddedScenarios[];
 extern const std::size_t kNumEmbeddedScenarios;
+
+// Adds `count` files (which live as long as the program) to the built-in set; returns true.
+// Aborts with a message on a name that is already in the set.
+bool RegisterEmbeddedScenarios(const EmbeddedFile* files, std::size_t count);
 
 }  // namespace atom::env::internal

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "absl/status/status.h"
+#include "atom/planner.h"
 #include "atom/predictor.h"
 #include "atom/types.h"
 
@@ -161,6 +162,9 @@ struct ScenarioSpec {
   bool collision_terminates = false;
   RewardSpec reward;
   RobotSafetySpec robot_safety;
+  // The sampling MPC parameters tuned for this scenario: the library defaults with the
+  // scenario's `planner` overrides (scenario.proto PlannerPreset) applied.
+  SamplingMpcParams planner;
 
   int num_agents() const { return static_cast<int>(agents.size()); }
   int num_rounds() const { return static_cast<int>(rounds.size()); }

@@ -1,9 +1,16 @@
 #include "env/scenario_loader.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <fstream>
+#include <functional>
+#include <map>
+#include <mutex>
 #include <optional>
 #include <sstream>
+#include <tuple>
 #include <utility>
 
 #include <google/protobuf/io/tokenizer.h>
@@ -324,7 +331,38 @@ class Converter {
     if (p.reward().has_goal()) s.reward.goal = p.reward().goal();
     s.robot_safety.human_stop_distance = p.robot_safety().human_stop_distance();
     for (const pb::Box& b : p.robot_safety().keep_out()) s.robot_safety.keep_out.push_back(ToBox(b));
+    s.planner = Planner(p.planner());
     return s;
+  }
+
+  // The library defaults with the preset's fields applied, each checked at its field.
+  SamplingMpcParams Planner(const pb::PlannerPreset& p) {
+    SamplingMpcParams out;
+    const auto count = [&](bool has, uint32_t value, uint32_t lo, uint32_t hi, const char* name, int* field) {
+      if (!has) return;
+      if (value < lo || value > hi) Fail(absl::StrCat("planner.", name), absl::StrCat(value, ", need ", lo, "..", hi));
+      *field = static_cast<int>(std::min(value, hi));
+    };
+    count(p.has_num_headings(), p.num_headings(), 1, 3600, "num_headings", &out.num_headings);
+    count(p.has_rollout_steps(), p.rollout_steps(), 1, 200, "rollout_steps", &out.rollout_steps);
+    count(p.has_turn_after(), p.turn_after(), 0, 200, "turn_after", &out.turn_after);
+    const auto length = [&](bool has, double value, bool positive, const char* name, double* field) {
+      if (!has) return;
+      if (!std::isfinite(value) || value < 0.0 || (positive && value == 0.0)) {
+        Fail(absl::StrCat("planner.", name), absl::StrCat(value, ", need finite and ", positive ? "> 0" : ">= 0"));
+      }
+      *field = value;
+    };
+    length(p.has_goal_weight(), p.goal_weight(), false, "goal_weight", &out.goal_weight);
+    length(p.has_social_weight(), p.social_weight(), false, "social_weight", &out.social_weight);
+    length(p.has_wall_weight(), p.wall_weight(), false, "wall_weight", &out.wall_weight);
+    length(p.has_wall_margin(), p.wall_margin(), true, "wall_margin", &out.wall_margin);
+    length(p.has_wall_hard_margin(), p.wall_hard_margin(), false, "wall_hard_margin", &out.wall_hard_margin);
+    length(p.has_collision_distance(), p.collision_distance(), false, "collision_distance", &out.collision_distance);
+    if (!error) {
+      if (absl::Status s = ValidateSamplingMpcParams(out); !s.ok()) Fail("planner", std::string(s.message()));
+    }
+    return out;
   }
 };
 
@@ -361,26 +399,111 @@ absl::Status ParseText(const std::string& text, std::string_view source, pb::Sce
 
 }  // namespace
 
-std::vector<std::string> BuiltinScenarioNames() {
+namespace {
+
+// The built-in set: the embedded files, then those registered by the binary, and two caches
+// computed on first use (a registration clears them).
+struct Registry {
+  std::mutex mu;
+  std::vector<internal::EmbeddedFile> files;
+  std::vector<std::string> names;  // listing order; empty = not computed yet
+  std::map<std::string, absl::StatusOr<SamplingMpcParams>, std::less<>> planners;
+};
+
+Registry& GetRegistry() {
+  static Registry* const registry = [] {
+    auto* r = new Registry;
+    r->files.assign(internal::kEmbeddedScenarios, internal::kEmbeddedScenarios + internal::kNumEmbeddedScenarios);
+    return r;
+  }();
+  return *registry;
+}
+
+std::string_view FileText(const internal::EmbeddedFile& f) {
+  return std::string_view(reinterpret_cast<const char*>(f.data), f.size);
+}
+
+// Ascending list_order, the files without one after those with one, ties by name. A file that
+// does not parse sorts last (LoadScenario reports its error).
+std::vector<std::string> ListingOrder(const std::vector<internal::EmbeddedFile>& files) {
+  struct Key {
+    bool unordered;
+    uint32_t order;
+    std::string name;
+    bool operator<(const Key& o) const {
+      return std::tie(unordered, order, name) < std::tie(o.unordered, o.order, o.name);
+    }
+  };
+  std::vector<Key> keys;
+  for (const internal::EmbeddedFile& f : files) {
+    pb::Scenario proto;
+    TextFormat::Parser parser;
+    parser.AllowPartialMessage(true);
+    const bool parsed = parser.ParseFromString(std::string(FileText(f)), &proto);
+    keys.push_back({!parsed || !proto.has_list_order(), parsed ? proto.list_order() : 0, f.name});
+  }
+  std::sort(keys.begin(), keys.end());
   std::vector<std::string> names;
-  for (std::size_t i = 0; i < internal::kNumEmbeddedScenarios; ++i)
-    names.emplace_back(internal::kEmbeddedScenarios[i].name);
-  // Paper order, not alphabetical.
-  const std::vector<std::string> order = {"exchange", "corridor", "doorway"};
-  std::stable_sort(names.begin(), names.end(), [&](const std::string& a, const std::string& b) {
-    auto rank = [&](const std::string& n) { return std::find(order.begin(), order.end(), n) - order.begin(); };
-    return rank(a) < rank(b);
-  });
+  for (Key& k : keys) names.push_back(std::move(k.name));
   return names;
 }
 
+}  // namespace
+
+namespace internal {
+
+bool RegisterEmbeddedScenarios(const EmbeddedFile* files, std::size_t count) {
+  Registry& r = GetRegistry();
+  std::lock_guard<std::mutex> lock(r.mu);
+  for (std::size_t i = 0; i < count; ++i) {
+    for (const EmbeddedFile& f : r.files) {
+      if (std::string_view(f.name) == files[i].name) {
+        std::fprintf(stderr, "atom_env: scenario '%s' is embedded twice\n", f.name);
+        std::abort();
+      }
+    }
+    r.files.push_back(files[i]);
+  }
+  r.names.clear();
+  r.planners.clear();
+  return true;
+}
+
+}  // namespace internal
+
+std::vector<std::string> BuiltinScenarioNames() {
+  Registry& r = GetRegistry();
+  std::lock_guard<std::mutex> lock(r.mu);
+  if (r.names.empty()) r.names = ListingOrder(r.files);
+  return r.names;
+}
+
 absl::StatusOr<std::string_view> BuiltinScenarioText(std::string_view name) {
-  for (std::size_t i = 0; i < internal::kNumEmbeddedScenarios; ++i) {
-    const internal::EmbeddedFile& f = internal::kEmbeddedScenarios[i];
-    if (name == f.name) return std::string_view(reinterpret_cast<const char*>(f.data), f.size);
+  {
+    Registry& r = GetRegistry();
+    std::lock_guard<std::mutex> lock(r.mu);
+    for (const internal::EmbeddedFile& f : r.files) {
+      if (name == f.name) return FileText(f);
+    }
   }
   return absl::NotFoundError(absl::StrCat("no built-in scenario '", Sv(name),
                                           "' (built-in: ", absl::StrJoin(BuiltinScenarioNames(), ", "), ")"));
+}
+
+absl::StatusOr<SamplingMpcParams> BuiltinPlannerParams(std::string_view name) {
+  Registry& r = GetRegistry();
+  {
+    std::lock_guard<std::mutex> lock(r.mu);
+    if (auto it = r.planners.find(name); it != r.planners.end()) return it->second;
+  }
+  absl::StatusOr<std::string_view> text = BuiltinScenarioText(name);
+  if (!text.ok()) return text.status();
+  absl::StatusOr<ScenarioSpec> spec = ParseScenarioText(*text, absl::StrCat("builtin:", Sv(name)));
+  absl::StatusOr<SamplingMpcParams> params =
+      spec.ok() ? absl::StatusOr<SamplingMpcParams>(spec->planner) : absl::StatusOr<SamplingMpcParams>(spec.status());
+  std::lock_guard<std::mutex> lock(r.mu);
+  r.planners.emplace(std::string(name), params);
+  return params;
 }
 
 absl::StatusOr<ScenarioSpec> ParseScenarioText(std::string_view text_view, std::string_view source) {

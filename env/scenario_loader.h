@@ -1,8 +1,11 @@
 // Loading scenarios: protobuf text format (proto/atom/v1/scenario.proto) → validated
 // ScenarioSpec. The proto is converted to plain structs here; nothing after the loader sees it.
 //
-// Built-in scenarios (exchange, corridor, doorway) are the files env/scenarios/*.textproto,
-// embedded into the library at build time, so binaries work from any directory.
+// Built-in scenarios are the files env/scenarios/*.textproto (each named by its file's stem),
+// embedded into the library at build time, so binaries work from any directory; a binary may
+// add more with atom_embed_scenarios (env/CMakeLists.txt: the tests add their fixtures). Every
+// list of the built-in set (ListScenarios, atom-bench --scenario all and --list-scenarios, the
+// Python client's Gymnasium ids) comes from BuiltinScenarioNames.
 //
 // Errors are InvalidArgument (NotFound for a missing file / unknown name) with a message
 //   "<source>:<line>:<column>: <reason>"                 syntax errors, unknown fields
@@ -29,10 +32,15 @@ class Scenario;
 
 namespace atom::env {
 
-// "exchange", "corridor", "doorway".
+// The built-in scenarios' names in listing order: by their files' list_order (scenario.proto;
+// the paper's exchange, corridor, doorway), then the others by name.
 std::vector<std::string> BuiltinScenarioNames();
-// The embedded text of a built-in scenario, or NotFound.
+// The embedded text of a built-in scenario, or NotFound naming the built-in ones.
 absl::StatusOr<std::string_view> BuiltinScenarioText(std::string_view name);
+// The planner parameters a built-in scenario is tuned for (its ScenarioSpec::planner: the
+// library defaults with the file's `planner` overrides), or NotFound naming the built-in ones.
+// Parsed once per name.
+absl::StatusOr<SamplingMpcParams> BuiltinPlannerParams(std::string_view name);
 
 // A built-in name, or else a path to a .textproto file.
 absl::StatusOr<ScenarioSpec> LoadScenario(std::string_view name_or_path);

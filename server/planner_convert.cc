@@ -3,6 +3,8 @@
 #include <string>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+#include "env/scenario_loader.h"
 #include "server/convert.h"
 
 namespace atom::server {
@@ -62,13 +64,14 @@ absl::StatusOr<PlanningProblem> PlanningProblemFromProto(const v1::PlanRequest& 
 absl::StatusOr<SamplingMpcParams> PlannerParamsFromProto(const v1::PlanRequest& request) {
   SamplingMpcParams params;
   if (!request.preset().empty()) {
-    absl::StatusOr<SamplingMpcParams> preset = PaperMpcParams(request.preset());
+    absl::StatusOr<SamplingMpcParams> preset = env::BuiltinPlannerParams(request.preset());
     if (!preset.ok()) {
       std::string shown = request.preset().substr(0, 80);
       for (char& c : shown) {
         if (c < 0x20 || c >= 0x7f) c = '?';
       }
-      return Bad("preset", absl::StrCat("unknown preset '", shown, "' (exchange, corridor, doorway, or empty)"));
+      return Bad("preset", absl::StrCat("unknown preset '", shown, "' (",
+                                        absl::StrJoin(env::BuiltinScenarioNames(), ", "), ", or empty)"));
     }
     params = *std::move(preset);
   }

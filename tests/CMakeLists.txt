@@ -57,6 +57,12 @@ foreach(label atom env server clients grpc asan-ci tsan-ci)
   add_custom_target(tests-${label})
 endforeach()
 
+# The fixture scenarios (tests/env/fixtures/*.textproto): every test binary of tests/env,
+# tests/server and tests/clients has them in its built-in set beside env/scenarios (so what
+# iterates over BuiltinScenarioNames, in-process servers' ListScenarios included, runs on them
+# too). Processes the tests start (atomd, atom-bench) have only the real built-in set.
+file(GLOB ATOM_FIXTURE_SCENARIOS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/env/fixtures/*.textproto)
+
 # atom_add_test(NAME src... [LIBS lib...] [LABELS label...]): one GoogleTest executable, each
 # TEST a ctest case, labelled as above (plus LABELS).
 function(atom_add_test name)
@@ -65,6 +71,10 @@ function(atom_add_test name)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   target_link_libraries(${name} PRIVATE atom_testing atom_warnings ${ARG_LIBS})
   get_filename_component(folder "${CMAKE_CURRENT_SOURCE_DIR}" NAME)
+  if(folder STREQUAL "env" OR folder STREQUAL "server" OR folder STREQUAL "clients")
+    target_link_libraries(${name} PRIVATE atom_env)
+    atom_embed_scenarios(${name} ${ATOM_FIXTURE_SCENARIOS})
+  endif()
   set(labels ${folder} ${ARG_LABELS})
   if("atom_server" IN_LIST ARG_LIBS)
     list(APPEND labels grpc)

@@ -68,7 +68,7 @@ absl::StatusOr<RunParts> LocalRunParts(const RunPartsRequest& request) {
   if (!predictor.ok()) return predictor.status();
   parts.predictor = *std::move(predictor);
   absl::StatusOr<std::unique_ptr<RobotPolicy>> policy =
-      MakePolicy(request.planner, request.scenario->name, env->MakeScene(request.horizon));
+      MakePolicy(request.planner, *request.scenario, env->MakeScene(request.horizon));
   if (!policy.ok()) return policy.status();
   parts.policy = *std::move(policy);
   parts.env = std::make_unique<env::Env>(*std::move(env));
@@ -137,7 +137,7 @@ absl::StatusOr<std::vector<RunResult>> RunExperiment(const ExperimentConfig& con
       if (!predictor.ok()) return predictor.status();
     }
     if (absl::StatusOr<std::unique_ptr<RobotPolicy>> policy =
-            MakePolicy(config.planner, scenarios[s].name, env->MakeScene(config.horizon));
+            MakePolicy(config.planner, scenarios[s], env->MakeScene(config.horizon));
         !policy.ok()) {
       return policy.status();
     }

@@ -21,12 +21,9 @@ absl::StatusOr<Vec2> PlannerPolicy::Act(const env::EnvSpec& spec, const env::Obs
   return plan_.velocity;
 }
 
-SamplingMpcParams BenchMpcParams(std::string_view scenario) {
-  absl::StatusOr<SamplingMpcParams> params = PaperMpcParams(scenario);
-  return params.ok() ? *params : SamplingMpcParams{};
-}
+SamplingMpcParams BenchMpcParams(const env::ScenarioSpec& scenario) { return scenario.planner; }
 
-absl::StatusOr<std::unique_ptr<RobotPolicy>> MakePolicy(std::string_view kind, std::string_view scenario,
+absl::StatusOr<std::unique_ptr<RobotPolicy>> MakePolicy(std::string_view kind, const env::ScenarioSpec& scenario,
                                                         const SceneSpec& scene) {
   if (kind == "go_to_goal") return std::unique_ptr<RobotPolicy>(std::make_unique<GoToGoalPolicy>());
   if (kind == "sampling_mpc") {

@@ -10,6 +10,7 @@
 #include "atom/planner.h"
 #include "atom/predictor.h"
 #include "clients/bench/closed_loop.h"
+#include "env/scenario.h"
 
 namespace atom::bench {
 
@@ -31,14 +32,14 @@ class PlannerPolicy : public RobotPolicy {
   Plan plan_;
 };
 
-// The sampling MPC's parameters for a scenario: the paper's for a built-in name, the library
-// defaults otherwise.
-SamplingMpcParams BenchMpcParams(std::string_view scenario);
+// The sampling MPC's parameters for a scenario: its own (ScenarioSpec::planner: the library
+// defaults with the scenario file's `planner` overrides, whether built in or loaded from a path).
+SamplingMpcParams BenchMpcParams(const env::ScenarioSpec& scenario);
 
-// "go_to_goal" (no predictor needed), "sampling_mpc" (SamplingMpcPlanner with the paper's parameters
-// for a built-in scenario name, the library defaults otherwise), or "mlp:FILE" (a trained MLP
-// policy, clients/bench/mlp_policy.h; FILE is its JSON weights, loaded and validated here).
-absl::StatusOr<std::unique_ptr<RobotPolicy>> MakePolicy(std::string_view kind, std::string_view scenario,
+// "go_to_goal" (no predictor needed), "sampling_mpc" (SamplingMpcPlanner with BenchMpcParams),
+// or "mlp:FILE" (a trained MLP policy, clients/bench/mlp_policy.h; FILE is its JSON weights,
+// loaded and validated here).
+absl::StatusOr<std::unique_ptr<RobotPolicy>> MakePolicy(std::string_view kind, const env::ScenarioSpec& scenario,
                                                         const SceneSpec& scene);
 
 // Whether the planner can only act on predictions (sampling_mpc); go_to_goal and mlp run with

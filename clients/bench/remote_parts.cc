@@ -65,10 +65,10 @@ absl::StatusOr<RunParts> MakeRemoteParts(const std::shared_ptr<client::Connectio
   }
   if (request.planner == "sampling_mpc") {
     auto planner = std::make_unique<client::RemotePlanner>(
-        connection, client::PlannerChoice{.preset = "", .params = BenchMpcParams(request.scenario->name)});
+        connection, client::PlannerChoice{.preset = "", .params = BenchMpcParams(*request.scenario)});
     parts.policy = std::make_unique<PlannerPolicy>(std::move(planner), scene);
   } else {  // go_to_goal needs no service
-    absl::StatusOr<std::unique_ptr<RobotPolicy>> policy = MakePolicy(request.planner, request.scenario->name, scene);
+    absl::StatusOr<std::unique_ptr<RobotPolicy>> policy = MakePolicy(request.planner, *request.scenario, scene);
     if (!policy.ok()) return policy.status();
     parts.policy = *std::move(policy);
   }

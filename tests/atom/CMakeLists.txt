@@ -9,7 +9,7 @@ atom_add_test(predictors_test predictors_test.cc LIBS atom)
 atom_add_test(ilq_game_solver_test ilq_game_solver_test.cc LIBS atom)
 atom_add_test(game_costs_test game_costs_test.cc LIBS atom)
 atom_add_test(atom_predictor_test atom_predictor_test.cc LIBS atom)
-atom_add_test(planner_test planner_test.cc LIBS atom)
+atom_add_test(planner_test planner_test.cc LIBS atom atom_env)  # atom_env: the scenarios' planner presets
 atom_add_test(cost_model_test cost_model_test.cc LIBS atom)
 # Shortest paths around walls (atom/navigation.h) and the fork-join pool (atom/thread_pool.h).
 atom_add_test(navigation_test navigation_test.cc LIBS atom)

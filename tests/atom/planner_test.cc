@@ -23,6 +23,7 @@
 
 #include "atom/geometry.h"
 #include "atom/predictor.h"
+#include "env/scenario_loader.h"
 
 #include "tests/testing/allocation_counter.h"
 
@@ -663,7 +664,7 @@ TEST(SamplingMpcPlannerTest, DeterministicAcrossInstancesAndHistory) {
 
 TEST(SamplingMpcPlannerTest, ClosedLoopExchangeWithExactPredictionsIsSafe) {
   // The exchange scenario with a constant-velocity human whose prediction is exact.
-  auto planner = MakePlanner(*PaperMpcParams("exchange"));
+  auto planner = MakePlanner(*env::BuiltinPlannerParams("exchange"));
   PlanningProblem problem = FreeProblem(Vec2(10, 5.8), Vec2(0, 5.8));
   const Vec2 human_start(0, 6), human_velocity(0.8, 0);
   Path2 robot_path = {problem.robot.position};
@@ -682,7 +683,7 @@ TEST(SamplingMpcPlannerTest, ClosedLoopExchangeWithExactPredictionsIsSafe) {
 }
 
 TEST(SamplingMpcPlannerTest, ClosedLoopCorridorStaysBetweenTheWallsAndClearOfHumans) {
-  auto planner = MakePlanner(*PaperMpcParams("corridor"));
+  auto planner = MakePlanner(*env::BuiltinPlannerParams("corridor"));
   PlanningProblem problem = FreeProblem(Vec2(2.5, 0), Vec2(2.5, 8));
   problem.obstacles.polygons = {Rectangle(0, -1, 1, 9), Rectangle(3, -1, 4, 9)};
   const PredictedHuman h1 = CvHuman(Vec2(2.0, 8.0), Vec2(0, -0.8), 1.0, 40);
@@ -782,9 +783,10 @@ TEST(SamplingMpcPlannerTest, RejectsBadParamsNamingTheField) {
   }
 }
 
+// The paper's planner per scenario, carried by the scenario files (env/scenarios/*.textproto).
 TEST(SamplingMpcPlannerTest, PaperParamsPerScenario) {
   for (const char* name : {"exchange", "corridor"}) {
-    absl::StatusOr<SamplingMpcParams> p = PaperMpcParams(name);
+    absl::StatusOr<SamplingMpcParams> p = env::BuiltinPlannerParams(name);
     ASSERT_TRUE(p.ok()) << name;
     EXPECT_EQ(p->num_headings, 49);
     EXPECT_EQ(p->wall_weight, 1.0);
@@ -792,19 +794,21 @@ TEST(SamplingMpcPlannerTest, PaperParamsPerScenario) {
     EXPECT_EQ(p->goal_weight, 1.8);
     EXPECT_EQ(p->social_weight, 4.0);
   }
-  absl::StatusOr<SamplingMpcParams> door = PaperMpcParams("doorway");
+  absl::StatusOr<SamplingMpcParams> door = env::BuiltinPlannerParams("doorway");
   ASSERT_TRUE(door.ok());
   EXPECT_EQ(door->num_headings, 99);
   EXPECT_EQ(door->wall_weight, 4.0);
   EXPECT_TRUE(door->check_current_positions);
   EXPECT_EQ(MakePlanner(*door)->num_candidates(), 1 + 2 * 4 * 99);  // stop, straight and turning families
-  EXPECT_EQ(PaperMpcParams("nowhere").status().code(), absl::StatusCode::kNotFound);
+  const absl::Status none = env::BuiltinPlannerParams("nowhere").status();
+  EXPECT_EQ(none.code(), absl::StatusCode::kNotFound);
+  EXPECT_NE(none.message().find("'nowhere' (built-in: exchange, corridor, doorway)"), std::string::npos) << none;
 }
 
 TEST(SamplingMpcPlannerTest, DoorwayPlansNeverEnterTheSafetyKeepOutBox) {
   // The env's doorway safety layer holds the robot if its next point is in x ∈ [1.8, 3],
-  // y ≤ 1.95; PaperMpcParams("doorway") keeps every feasible first step out of it.
-  const SamplingMpcParams params = *PaperMpcParams("doorway");
+  // y ≤ 1.95; env::BuiltinPlannerParams("doorway") keeps every feasible first step out of it.
+  const SamplingMpcParams params = *env::BuiltinPlannerParams("doorway");
   auto planner = MakePlanner(params);
   for (const Vec2& start : {Vec2(1.5, 1.5), Vec2(1.4, 2.0), Vec2(1.6, 1.2), Vec2(1.55, 2.2)}) {
     PlanningProblem problem = FreeProblem(start, Vec2(5, 1), 0.6);
@@ -934,7 +938,7 @@ TEST(PlanningProblemTest, NoAllocationAfterWarmUp) {
     for (AgentState& a : agents) a.position += a.velocity;
     predictions.push_back(CvPrediction(scene, agents));
   }
-  auto planner = MakePlanner(*PaperMpcParams("corridor"));
+  auto planner = MakePlanner(*env::BuiltinPlannerParams("corridor"));
   PlanningProblem problem;
   Plan plan;
   ASSERT_TRUE(FillPlanningProblem(scene, predictions[0], 2, agents[2], 1.0, &problem).ok());
@@ -979,7 +983,7 @@ TEST(SamplingMpcPlannerTest, GoalProgressFollowsTheRouteThroughTheDoor) {
   problem.max_speed = 0.6;
   problem.obstacles.polygons = {Rectangle(2, 3.25, 3, 5), Rectangle(2, 0, 3, 1.75)};
   problem.obstacles.segments = {{Vec2(-1, 0), Vec2(6, 0)}, {Vec2(-1, 5), Vec2(6, 5)}};
-  const SamplingMpcParams routed = PaperMpcParams("doorway").value();
+  const SamplingMpcParams routed = env::BuiltinPlannerParams("doorway").value();
   auto planner = MakePlanner(routed);
   const Plan plan = MustPlan(*planner, problem);
   const ShortestPathField route(problem.obstacles, problem.goal, problem.robot_radius + routed.wall_margin);
@@ -1002,7 +1006,7 @@ TEST(SamplingMpcPlannerTest, SidestepsAHumanStandingInTheCorridor) {
   PlanningProblem problem = FreeProblem(Vec2(2.29, 5.86), Vec2(2.5, 8.0));
   problem.obstacles.polygons = {Rectangle(0, -1, 1, 9), Rectangle(3, -1, 4, 9)};
   problem.humans = {CvHuman(Vec2(2.5, 6.6), Vec2(0, 0))};
-  auto planner = MakePlanner(PaperMpcParams("corridor").value());
+  auto planner = MakePlanner(env::BuiltinPlannerParams("corridor").value());
   const Plan plan = MustPlan(*planner, problem);
   EXPECT_GT(plan.speed, 0.0);
   EXPECT_LT(plan.velocity.x(), 0.0) << "passes on the free (left) side";
@@ -1014,7 +1018,7 @@ TEST(SamplingMpcPlannerTest, SidestepsAHumanStandingInTheCorridor) {
     }
   }
   EXPECT_TRUE(planner->candidates()[best].turns);
-  SamplingMpcParams straight = PaperMpcParams("corridor").value();
+  SamplingMpcParams straight = env::BuiltinPlannerParams("corridor").value();
   straight.turn_after = 0;
   auto straight_only = MakePlanner(straight);
   const Plan crawl = MustPlan(*straight_only, problem);

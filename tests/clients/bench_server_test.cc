@@ -59,12 +59,13 @@ TEST_F(BenchServerTest, RemoteExperimentEqualsInProcessForEveryScenarioAndPredic
   config.make_parts = RemoteRunParts(server_->Connect());
   absl::StatusOr<std::vector<RunResult>> remote = RunExperiment(config, nullptr);
   ASSERT_TRUE(remote.ok()) << remote.status();
-  ASSERT_EQ(local->size(), 12u);
+  const size_t runs = 4 * config.scenarios.size();  // the fixture scenarios too
+  ASSERT_EQ(local->size(), runs);
   EXPECT_EQ(Csv(*local), Csv(*remote));
   EXPECT_EQ(Episodes(*local), Episodes(*remote));
   // The remote runs really went through the server: one env and one session per run.
-  EXPECT_GE(server_->log.Events("env_created").size(), 12u);
-  EXPECT_GE(server_->log.Events("session_created").size(), 12u);
+  EXPECT_GE(server_->log.Events("env_created").size(), runs);
+  EXPECT_GE(server_->log.Events("session_created").size(), runs);
 }
 
 TEST_F(BenchServerTest, RemoteRunOfAScenarioFileSendsItInline) {

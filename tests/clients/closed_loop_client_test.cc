@@ -15,6 +15,7 @@
 #include "clients/cpp/planner_client.h"
 #include "clients/cpp/predictor_client.h"
 #include "env/env.h"
+#include "env/scenario_loader.h"
 #include "tests/server/test_server.h"
 
 namespace atom {
@@ -37,7 +38,7 @@ TEST_P(ClosedLoopClientTest, RemoteRunWritesTheSameMetricsAndEpisodes) {
   if (local_config.atom.priors.size() != local_env->Scenario().agents.size()) local_config.atom.priors.clear();
   auto local_predictor = MakePredictor("atom", local_env->MakeScene(kHorizon), local_config);
   ASSERT_TRUE(local_predictor.ok()) << local_predictor.status();
-  const SamplingMpcParams params = *PaperMpcParams(scenario);
+  const SamplingMpcParams params = *env::BuiltinPlannerParams(scenario);
   bench::PlannerPolicy local_policy(*SamplingMpcPlanner::Create(params), local_env->MakeScene(kHorizon));
 
   // Remote: the same pieces behind the three services.
@@ -75,7 +76,7 @@ TEST_P(ClosedLoopClientTest, RemoteRunWritesTheSameMetricsAndEpisodes) {
   EXPECT_EQ(local_episodes, remote_episodes);
 }
 
-INSTANTIATE_TEST_SUITE_P(AllBuiltIns, ClosedLoopClientTest, ::testing::Values("exchange", "corridor", "doorway"));
+INSTANTIATE_TEST_SUITE_P(AllBuiltIns, ClosedLoopClientTest, ::testing::ValuesIn(env::BuiltinScenarioNames()));
 
 }  // namespace
 }  // namespace atom

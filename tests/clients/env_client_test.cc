@@ -113,7 +113,7 @@ TEST_P(EnvClientTest, ResetWithoutOptionsWalksTheRoundsLikeTheInProcessEnv) {
 }
 
 INSTANTIATE_TEST_SUITE_P(AllBuiltIns, EnvClientTest,
-                         ::testing::Combine(::testing::Values("exchange", "corridor", "doorway"), ::testing::Bool()),
+                         ::testing::Combine(::testing::ValuesIn(env::BuiltinScenarioNames()), ::testing::Bool()),
                          [](const auto& info) {
                            return std::get<0>(info.param) + (std::get<1>(info.param) ? "_stream" : "_unary");
                          });

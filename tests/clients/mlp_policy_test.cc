@@ -101,8 +101,9 @@ TEST(MlpWeights, MalformedFilesAreRefusedWithAClearError) {
   EXPECT_EQ(missing.status().code(), absl::StatusCode::kNotFound);
   EXPECT_NE(missing.status().message().find("/nonexistent/policy.json"), std::string::npos);
   // Through atom-bench's planner names.
-  const SceneSpec scene = env::Env::Create(env::LoadScenario("exchange").value())->MakeScene(10);
-  EXPECT_EQ(MakePolicy("mlp:/nonexistent/policy.json", "exchange", scene).status().code(), absl::StatusCode::kNotFound);
+  const env::ScenarioSpec exchange = env::LoadScenario("exchange").value();
+  const SceneSpec scene = env::Env::Create(exchange)->MakeScene(10);
+  EXPECT_EQ(MakePolicy("mlp:/nonexistent/policy.json", exchange, scene).status().code(), absl::StatusCode::kNotFound);
 }
 
 std::string WriteTemp(const std::string& name, const std::string& text) {

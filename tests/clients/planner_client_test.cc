@@ -9,6 +9,7 @@
 #include "atom/predictors.h"
 #include "clients/cpp/planner_client.h"
 #include "env/env.h"
+#include "env/scenario_loader.h"
 #include "tests/server/episode_trace.h"
 #include "tests/server/test_server.h"
 
@@ -39,15 +40,15 @@ TEST_P(PlannerClientTest, PlansAlongARoundAreBitwiseEqual) {
   auto predictor = MakePredictor("cv", scene);
   absl::StatusOr<testing::EpisodeTrace> trace = testing::RunEpisode(*env, predictor->get(), 0, 0);
   ASSERT_TRUE(trace.ok()) << trace.status();
-  SamplingMpcParams straight_only = *PaperMpcParams(scenario);
+  SamplingMpcParams straight_only = *env::BuiltinPlannerParams(scenario);
   straight_only.turn_after = 0;
   straight_only.rollout_steps = 8;
   int feasible = 0;
-  for (const SamplingMpcParams& params : {*PaperMpcParams(scenario), straight_only}) {
+  for (const SamplingMpcParams& params : {*env::BuiltinPlannerParams(scenario), straight_only}) {
     auto local = *SamplingMpcPlanner::Create(params);
     client::RemotePlanner explicit_params(server_->Connect(), {.preset = "", .params = params});
     client::RemotePlanner preset(server_->Connect(), {.preset = scenario, .params = std::nullopt});
-    const bool is_preset = params.turn_after == PaperMpcParams(scenario)->turn_after;
+    const bool is_preset = params.turn_after == env::BuiltinPlannerParams(scenario)->turn_after;
     const int robot = env->Spec().robot;
     for (size_t k = 0; k < trace->predictions.size(); ++k) {
       const env::AgentObservation& r = trace->observations[k].agents[robot];
@@ -69,7 +70,7 @@ TEST_P(PlannerClientTest, PlansAlongARoundAreBitwiseEqual) {
   EXPECT_GT(feasible, 0);
 }
 
-INSTANTIATE_TEST_SUITE_P(AllBuiltIns, PlannerClientTest, ::testing::Values("exchange", "corridor", "doorway"));
+INSTANTIATE_TEST_SUITE_P(AllBuiltIns, PlannerClientTest, ::testing::ValuesIn(env::BuiltinScenarioNames()));
 
 TEST_F(PlannerClientTest, AnInfeasibleProblemIsAPlanNotAnError) {
   PlanningProblem p;

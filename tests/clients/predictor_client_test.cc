@@ -10,6 +10,7 @@
 #include "clients/cpp/env_client.h"
 #include "clients/cpp/predictor_client.h"
 #include "env/env.h"
+#include "env/scenario_loader.h"
 #include "tests/server/episode_trace.h"
 #include "tests/server/test_server.h"
 
@@ -49,10 +50,10 @@ TEST_F(PredictorClientTest, AtomOnCorridor) { Compare("corridor", "atom", {}, {0
 TEST_F(PredictorClientTest, AtomOnDoorway) { Compare("doorway", "atom", {}, {10}, true); }
 TEST_F(PredictorClientTest, GameStaticOnDoorway) { Compare("doorway", "game_static", {}, {0}, false); }
 TEST_F(PredictorClientTest, ConstantVelocityEverywhere) {
-  for (const char* s : {"exchange", "corridor", "doorway"}) Compare(s, "cv", {}, {0, 1}, true);
+  for (const std::string& s : env::BuiltinScenarioNames()) Compare(s, "cv", {}, {0, 1}, true);
 }
 TEST_F(PredictorClientTest, SocialForceEverywhere) {
-  for (const char* s : {"exchange", "corridor", "doorway"}) Compare(s, "sf", {}, {2}, false);
+  for (const std::string& s : env::BuiltinScenarioNames()) Compare(s, "sf", {}, {2}, false);
 }
 
 TEST_F(PredictorClientTest, NonDefaultConfigsTravelExactly) {

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "env/env.h"
+#include "env/scenario_loader.h"
 #include "tests/testing/allocation_counter.h"
 
 namespace atom::env {
@@ -18,7 +19,7 @@ constexpr std::size_t kBox2dChunkBytes = 16 * 1024;
 
 TEST(EnvAllocationTest, StepDoesNotAllocate) {
   testing::WatchAllocationSize(kBox2dChunkBytes);
-  for (const char* name : {"exchange", "corridor", "doorway"}) {
+  for (const std::string& name : BuiltinScenarioNames()) {
     absl::StatusOr<Env> env = MakeEnv(name);
     ASSERT_TRUE(env.ok()) << env.status();
     for (int round = 0; round < env->Spec().num_rounds; ++round) {

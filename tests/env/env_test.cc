@@ -231,8 +231,8 @@ TEST(EnvTest, SameSeedGivesABitIdenticalEpisode) {
   EXPECT_TRUE(BitIdentical(first, RunEpisode(b, 42, 0)));  // another instance
   EXPECT_TRUE(BitIdentical(first, RunEpisode(a, 42, 0)));  // the same instance, replayed
   EXPECT_FALSE(BitIdentical(first, RunEpisode(a, 43, 0)));
-  // Paper scenarios (no noise) are deterministic across instances too.
-  for (const char* name : {"exchange", "corridor", "doorway"}) {
+  // The built-in scenarios (no noise) are deterministic across instances too.
+  for (const std::string& name : BuiltinScenarioNames()) {
     Env x = Make(name), y = Make(name);
     for (int r = 0; r < 3; ++r) EXPECT_TRUE(BitIdentical(RunEpisode(x, 1, r), RunEpisode(y, 1, r))) << name;
   }

@@ -3,6 +3,7 @@
 // trails, labels, the RGB buffer against the PNG, determinism, clipping and bad input; and a
 // frame of every built-in scenario (written to $ATOM_RENDER_DIR if set, for viewing).
 #include "env/render.h"
+#include "env/scenario_loader.h"
 
 #include <cairo.h>
 
@@ -474,7 +475,7 @@ TEST(RenderTest, BuiltinScenariosRender) {
   std::filesystem::path dir = ::testing::TempDir();
   if (const char* out = std::getenv("ATOM_RENDER_DIR")) dir = out;
   std::filesystem::create_directories(dir);
-  for (const char* name : {"exchange", "corridor", "doorway"}) {
+  for (const std::string& name : BuiltinScenarioNames()) {
     SCOPED_TRACE(name);
     absl::StatusOr<Env> env = MakeEnv(name);
     ASSERT_TRUE(env.ok()) << env.status();

@@ -19,8 +19,61 @@ namespace {
 
 using ::testing::HasSubstr;
 
-TEST(ScenarioTest, BuiltinNamesInPaperOrder) {
-  EXPECT_EQ(BuiltinScenarioNames(), (std::vector<std::string>{"exchange", "corridor", "doorway"}));
+// This binary's built-in set: the paper's three (list_order 1, 2, 3) and the test fixture
+// (tests/env/fixtures/crossing.textproto, no list_order: after them).
+TEST(ScenarioTest, BuiltinNamesInListOrder) {
+  EXPECT_EQ(BuiltinScenarioNames(), (std::vector<std::string>{"exchange", "corridor", "doorway", "crossing"}));
+}
+
+// Every built-in scenario loads, is named by its file, and carries a valid planner preset.
+TEST(ScenarioTest, EveryBuiltinLoadsWithItsPlannerPreset) {
+  for (const std::string& name : BuiltinScenarioNames()) {
+    SCOPED_TRACE(name);
+    absl::StatusOr<ScenarioSpec> s = LoadScenario(name);
+    ASSERT_TRUE(s.ok()) << s.status();
+    EXPECT_EQ(s->name, name);
+    EXPECT_EQ(s->source, "builtin:" + name);
+    absl::StatusOr<SamplingMpcParams> p = BuiltinPlannerParams(name);
+    ASSERT_TRUE(p.ok()) << p.status();
+    EXPECT_EQ(p->num_headings, s->planner.num_headings);
+    EXPECT_EQ(p->wall_weight, s->planner.wall_weight);
+    EXPECT_TRUE(ValidateSamplingMpcParams(*p).ok());
+  }
+}
+
+TEST(ScenarioTest, PlannerPresetOfTheFixtureAndUnknownNames) {
+  absl::StatusOr<SamplingMpcParams> p = BuiltinPlannerParams("crossing");
+  ASSERT_TRUE(p.ok()) << p.status();
+  EXPECT_EQ(p->num_headings, 25);
+  EXPECT_EQ(p->wall_weight, 2.0);
+  EXPECT_EQ(p->wall_hard_margin, SamplingMpcParams{}.wall_hard_margin);  // not set: the default
+  absl::StatusOr<SamplingMpcParams> none = BuiltinPlannerParams("nowhere");
+  EXPECT_EQ(none.status().code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(none.status().message(), HasSubstr("'nowhere' (built-in: exchange, corridor, doorway, crossing)"));
+}
+
+TEST(ScenarioTest, PlannerPresetFieldsAreCheckedAtTheirField) {
+  // The fixture without its own planner preset.
+  const std::string text(*BuiltinScenarioText("crossing"));
+  const std::string base = text.substr(0, text.find("\nplanner {") + 1);
+  ASSERT_LT(base.size(), text.size());
+  const std::pair<const char*, const char*> cases[] = {
+      {"planner { num_headings: 0 }", "planner.num_headings: 0, need 1..3600"},
+      {"planner { rollout_steps: 201 }", "planner.rollout_steps: 201, need 1..200"},
+      {"planner { wall_margin: 0 }", "planner.wall_margin: 0, need finite and > 0"},
+      {"planner { social_weight: -1 }", "planner.social_weight: -1, need finite and >= 0"},
+      {"planner { collision_distance: inf }", "planner.collision_distance: inf, need finite and >= 0"},
+  };
+  for (const auto& [text, want] : cases) {
+    absl::StatusOr<ScenarioSpec> s = ParseScenarioText(base + text + "\n", "t");
+    ASSERT_FALSE(s.ok()) << text;
+    EXPECT_THAT(s.status().message(), HasSubstr(want)) << text;
+  }
+  absl::StatusOr<ScenarioSpec> s = ParseScenarioText(base + "planner { turn_after: 0 goal_weight: 2.5 }\n", "t");
+  ASSERT_TRUE(s.ok()) << s.status();
+  EXPECT_EQ(s->planner.turn_after, 0);
+  EXPECT_EQ(s->planner.goal_weight, 2.5);
+  EXPECT_EQ(s->planner.num_headings, 49);  // not set: the default
 }
 
 TEST(ScenarioTest, ExchangeMatchesThePaper) {
@@ -141,7 +194,8 @@ TEST(ScenarioTest, DoorwayMatchesThePaper) {
 
 TEST(ScenarioTest, EmbeddedFilesEqualTheSourceFiles) {
   for (const std::string& name : BuiltinScenarioNames()) {
-    std::ifstream in(atom::testing::SourcePath("env/scenarios/" + name + ".textproto"), std::ios::binary);
+    const std::string folder = name == "crossing" ? "tests/env/fixtures/" : "env/scenarios/";
+    std::ifstream in(atom::testing::SourcePath(folder + name + ".textproto"), std::ios::binary);
     ASSERT_TRUE(in) << name;
     const std::string file((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     absl::StatusOr<std::string_view> text = BuiltinScenarioText(name);
@@ -162,7 +216,7 @@ TEST(ScenarioTest, UnknownNameOrMissingFile) {
   absl::StatusOr<ScenarioSpec> s = LoadScenario("no_such_scenario");
   EXPECT_EQ(s.status().code(), absl::StatusCode::kNotFound);
   EXPECT_THAT(s.status().message(), HasSubstr("'no_such_scenario' is neither a built-in scenario (exchange, corridor, "
-                                              "doorway) nor a readable file"));
+                                              "doorway, crossing) nor a readable file"));
   s = LoadScenarioFile("/nonexistent/x.textproto");
   EXPECT_EQ(s.status().code(), absl::StatusCode::kNotFound);
   EXPECT_THAT(s.status().message(), HasSubstr("/nonexistent/x.textproto: cannot open"));

@@ -17,7 +17,7 @@ constexpr std::size_t kBox2dChunkBytes = 16 * 1024;  // Box2D 2.4.1's b2_chunkSi
 
 TEST(VectorEnvAllocationTest, StepDoesNotAllocate) {
   testing::WatchAllocationSize(kBox2dChunkBytes);
-  for (const char* name : {"exchange", "corridor", "doorway"}) {
+  for (const std::string& name : BuiltinScenarioNames()) {
     for (int threads : {1, 2}) {
       absl::StatusOr<ScenarioSpec> spec = LoadScenario(name);
       ASSERT_TRUE(spec.ok());

@@ -56,8 +56,8 @@ bool SameFloats(const float* a, const float* b, int n) { return std::memcmp(a, b
 
 // next_step: the vector env equals N Envs driven by Gymnasium's next-step rule by hand.
 TEST(VectorEnvTest, NextStepEqualsSeparateEnvs) {
-  for (const char* name : {"exchange", "corridor", "doorway"}) {
-    const ScenarioSpec s = name == std::string("exchange") ? NoisyExchange() : Load(name);
+  for (const std::string& name : BuiltinScenarioNames()) {
+    const ScenarioSpec s = name == "exchange" ? NoisyExchange() : Load(name.c_str());
     const int n = 5;
     VectorEnv vec = MakeVector(s, n, 2, AutoresetMode::kNextStep);
     std::vector<Env> envs;

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <sstream>
 #include <thread>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -75,9 +76,16 @@ TEST_F(AtomdBinaryTest, ServesOnAChosenPortAndStopsGracefullyOnSigterm) {
   client::EnvClient envs(*connection);
   absl::StatusOr<v1::ListScenariosResponse> scenarios = envs.ListScenarios();
   ASSERT_TRUE(scenarios.ok()) << scenarios.status();
-  EXPECT_EQ(scenarios->scenarios_size(), 3);
-  // The three built-ins serve out of the box.
-  for (const char* name : {"exchange", "corridor", "doorway"}) {
+  // atomd serves the files of env/scenarios (this test binary's own set has the fixtures too).
+  std::set<std::string> files, served;
+  for (const auto& f : std::filesystem::directory_iterator(std::string(ATOM_SOURCE_DIR) + "/env/scenarios")) {
+    if (f.path().extension() == ".textproto") files.insert(f.path().stem().string());
+  }
+  for (const v1::ScenarioInfo& info : scenarios->scenarios()) served.insert(info.name());
+  EXPECT_EQ(served, files);
+  EXPECT_EQ(served.size(), static_cast<size_t>(scenarios->scenarios_size()));
+  // The built-ins serve out of the box.
+  for (const std::string& name : served) {
     auto env = client::RemoteEnv::Create(*connection, name);
     ASSERT_TRUE(env.ok()) << env.status();
     ASSERT_TRUE((*env)->Reset(0, {}).ok());

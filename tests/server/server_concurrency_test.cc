@@ -11,6 +11,7 @@
 #include "atom/predictors.h"
 #include "clients/cpp/env_client.h"
 #include "clients/cpp/predictor_client.h"
+#include "env/scenario_loader.h"
 #include "tests/server/episode_trace.h"
 #include "tests/server/test_server.h"
 
@@ -28,12 +29,13 @@ struct ClientPlan {
 };
 
 ClientPlan PlanFor(int i) {
-  static const char* kScenarios[] = {"exchange", "corridor", "doorway"};
+  static const std::vector<std::string> kScenarios = env::BuiltinScenarioNames();
   static const char* kPredictors[] = {"cv", "sf", "cv", "game_static"};
   ClientPlan plan;
-  plan.scenario = kScenarios[i % 3];
+  plan.scenario = kScenarios[i % kScenarios.size()];
   plan.predictor = i % 8 == 0 && plan.scenario == "exchange" ? "atom" : kPredictors[i % 4];
-  plan.rounds = {i % 8, (i + 3) % 8};
+  const int rounds = env::LoadScenario(plan.scenario)->num_rounds();
+  plan.rounds = {i % 8 % rounds, (i + 3) % 8 % rounds};
   plan.fraction = 0.55 + 0.03 * i;
   plan.stream = i % 2 == 0;
   return plan;

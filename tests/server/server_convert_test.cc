@@ -114,7 +114,7 @@ TEST(ServerConvertTest, EveryConfigFieldTravelsExactly) {
 }
 
 TEST(ServerConvertTest, PlannerParamsTravelExactly) {
-  SamplingMpcParams p = *PaperMpcParams("doorway");
+  SamplingMpcParams p = *env::BuiltinPlannerParams("doorway");
   p.speed_fractions = {1.0, 0.3};
   p.sigma_rear = 0.4;
   p.turn_after = 3;
@@ -130,7 +130,7 @@ TEST(ServerConvertTest, PlannerParamsTravelExactly) {
   v1::PlanRequest preset;
   preset.set_preset("doorway");
   client::SamplingMpcParamsToProto(*server::PlannerParamsFromProto(preset), &a);
-  client::SamplingMpcParamsToProto(*PaperMpcParams("doorway"), &b);
+  client::SamplingMpcParamsToProto(*env::BuiltinPlannerParams("doorway"), &b);
   EXPECT_EQ(a.SerializeAsString(), b.SerializeAsString());
   client::SamplingMpcParamsToProto(*server::PlannerParamsFromProto(v1::PlanRequest()), &a);
   client::SamplingMpcParamsToProto(SamplingMpcParams(), &b);

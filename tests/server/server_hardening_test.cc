@@ -346,7 +346,7 @@ TEST(ServerLanesTest, CheapCallsDoNotWaitBehindABusyHeavyLane) {
   auto context = connection->NewContext();
   EXPECT_TRUE(stub->ListScenarios(context.get(), {}, &scenarios).ok());
   EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));
-  EXPECT_EQ(scenarios.scenarios_size(), 3);
+  EXPECT_EQ(scenarios.scenarios_size(), static_cast<int>(env::BuiltinScenarioNames().size()));
   gate.Open();
   heavy.join();
 }

@@ -47,7 +47,10 @@ TEST_F(ServerRpcTest, ListScenariosNamesTheBuiltIns) {
   EnvClient envs(connection_);
   absl::StatusOr<v1::ListScenariosResponse> r = envs.ListScenarios();
   ASSERT_TRUE(r.ok()) << r.status();
-  ASSERT_EQ(r->scenarios_size(), 3);
+  const std::vector<std::string> names = env::BuiltinScenarioNames();  // the fixture scenarios too
+  ASSERT_EQ(r->scenarios_size(), static_cast<int>(names.size()));
+  for (int i = 0; i < r->scenarios_size(); ++i) EXPECT_EQ(r->scenarios(i).name(), names[i]);
+  ASSERT_GE(r->scenarios_size(), 3);
   EXPECT_EQ(r->scenarios(0).name(), "exchange");
   EXPECT_EQ(r->scenarios(0).num_rounds(), 8u);
   EXPECT_EQ(r->scenarios(0).num_agents(), 2u);
@@ -374,7 +377,7 @@ TEST_F(ServerRpcTest, PlanReturnsActionTrajectoryCostsAndFeasibility) {
   EXPECT_DOUBLE_EQ(response.cost().total(), response.cost().goal() + response.cost().social() + response.cost().wall());
   request.set_preset("doorway");
   ASSERT_TRUE(planner.Call(request, &response).ok());
-  const SamplingMpcParams doorway = *PaperMpcParams("doorway");
+  const SamplingMpcParams doorway = *env::BuiltinPlannerParams("doorway");
   EXPECT_EQ(response.num_candidates(), candidates(doorway));
 }
 
