@@ -2,7 +2,7 @@
 // scenarios with every predictor feeding the sampling MPC — and evaluates predictors on real
 // pedestrians (ETH/UCY).
 //
-//   atom-bench --scenario exchange|corridor|doorway|all|PATH [--predictors atom,game_static,cv,sf]
+//   atom-bench --scenario NAME|all|PATH [--predictors atom,game_static,cv,sf]
 //              [--planner sampling_mpc|go_to_goal|mlp [--mlp-weights FILE]] [--seeds K] [--seed S] [--rounds N] [--jobs
 //              J]
 //              [--human-noise SIGMA]
@@ -10,6 +10,10 @@
 //              [--render DIR [--render-rounds first,middle,last] [--render-width PX]]
 //   atom-bench --dataset DIR [--predictors cv,sf,atom] [--goals heading,track_end]
 //              [--max-windows N] [--jobs J] [--out DIR]
+//   atom-bench --list-scenarios
+//
+// NAME is a built-in scenario (env/scenario_loader.h BuiltinScenarioNames; all = every one, in
+// that order); --list-scenarios prints their names, one per line, and exits.
 //
 // Closed loop: progress with ETA on stderr; the per-round table, the paper-style comparison
 // and the claims on stdout; DIR/metrics.csv (one row per scenario × predictor × seed × round),
@@ -56,6 +60,7 @@
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 #include "clients/bench/dataset_mode.h"
 #include "clients/bench/experiment.h"
@@ -431,8 +436,12 @@ int Main(int argc, char** argv) {
   atom::bench::Args args;
   args.command.assign(argv, argv + argc);
   CLI::App app{"atom-bench: the AToM paper's experiments (closed loop) and real-pedestrian evaluation (--dataset)"};
-  app.add_option("--scenario", args.scenario, "exchange, corridor, doorway, all, or a .textproto path")
+  app.add_option("--scenario", args.scenario,
+                 absl::StrCat("a built-in scenario (", absl::StrJoin(atom::env::BuiltinScenarioNames(), ", "),
+                              "), all of them, or a .textproto path"))
       ->capture_default_str();
+  bool list_scenarios = false;
+  app.add_flag("--list-scenarios", list_scenarios, "print the built-in scenarios' names, one per line, and exit");
   app.add_option("--predictors", args.predictors, "comma-separated: atom, game_static, cv, sf (none: no predictor)")
       ->capture_default_str();
   app.add_option("--planner", args.planner, "robot planner: sampling_mpc, go_to_goal or mlp (a trained policy)")
@@ -488,6 +497,10 @@ int Main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
+  }
+  if (list_scenarios) {
+    for (const std::string& name : atom::env::BuiltinScenarioNames()) std::cout << name << "\n";
+    return atom::bench::CheckStdout(0);
   }
   args.predictors_given = app.count("--predictors") > 0;
   if (app.count("--human-noise") > 0) args.human_noise = human_noise;

@@ -49,3 +49,16 @@ add_custom_command(
   COMMENT "Generating the Python gRPC stubs of atom_gym in ${ATOM_PYTHON_STUB_DIR}"
   VERBATIM)
 add_custom_target(atom_python_stubs ALL DEPENDS ${stub_outputs})
+
+# The built-in scenarios' names, one per line in listing order (${ATOM_PYTHON_STUB_DIR}/
+# builtin_scenarios.txt), as atom-bench --list-scenarios prints them from env's registry: the
+# Gymnasium ids of atom_gym.registration (its test checks them against atomd's ListScenarios).
+set(scenario_list ${ATOM_PYTHON_STUB_DIR}/builtin_scenarios.txt)
+add_custom_command(
+  OUTPUT ${scenario_list}
+  COMMAND ${CMAKE_COMMAND} -DBENCH=$<TARGET_FILE:atom-bench> -DOUTPUT=${scenario_list}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/list_scenarios.cmake
+  DEPENDS atom-bench ${CMAKE_CURRENT_SOURCE_DIR}/list_scenarios.cmake
+  COMMENT "Listing the built-in scenarios for atom_gym"
+  VERBATIM)
+add_custom_target(atom_python_scenarios ALL DEPENDS ${scenario_list})

@@ -20,7 +20,24 @@ which may list several servers ("h1:p1,h2:p2": the batch is split over them).
 
 import os
 
-BUILTIN_SCENARIOS = ("exchange", "corridor", "doorway")
+from atom_gym import _proto
+
+
+def _builtin_scenarios():
+    """The built-in scenarios in listing order: ``builtin_scenarios.txt`` beside the generated
+    stubs, written at build time by ``atom-bench --list-scenarios`` (clients/python/CMakeLists.txt)."""
+    path = _proto.STUB_DIR / "builtin_scenarios.txt"
+    try:
+        names = tuple(line.strip() for line in path.read_text(encoding="utf-8").splitlines() if line.strip())
+    except OSError as e:
+        raise ImportError(f"atom_gym: cannot read the built-in scenario list {path} ({e}); build it "
+                          "(cmake --build <build dir> --target atom_python_scenarios)") from e
+    if not names:
+        raise ImportError(f"atom_gym: the built-in scenario list {path} is empty")
+    return names
+
+
+BUILTIN_SCENARIOS = _builtin_scenarios()
 NAMESPACE = "AtomGym"
 ENTRY_POINT = "atom_gym.registration:make_env"
 VECTOR_ENTRY_POINT = "atom_gym.registration:make_vector_env"

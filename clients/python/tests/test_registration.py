@@ -22,10 +22,21 @@ def test_without_gymnasium_everything_still_works(env):
     assert env.unwrapped is env and env.spec is None
 
 
+def test_the_builtin_list_is_the_servers(address):
+    """registration's list (generated at build time from env's registry) is what atomd's
+    ListScenarios serves, in the same order."""
+    import grpc
+    from atom_gym._proto import env_pb2, env_pb2_grpc
+    with grpc.insecure_channel(address) as channel:
+        response = env_pb2_grpc.EnvServiceStub(channel).ListScenarios(env_pb2.ListScenariosRequest(), timeout=20)
+    assert registration.BUILTIN_SCENARIOS == tuple(s.name for s in response.scenarios)
+    assert registration.BUILTIN_SCENARIOS[:3] == ("exchange", "corridor", "doorway")  # the paper's order
+
+
 def test_register_envs_with_a_given_register_function(address, monkeypatch):
     calls = []
     ids = registration.register_envs(register=lambda **kw: calls.append(kw))
-    assert ids == ["AtomGym/exchange-v0", "AtomGym/corridor-v0", "AtomGym/doorway-v0"]
+    assert ids == [f"AtomGym/{s}-v0" for s in registration.BUILTIN_SCENARIOS]
     assert [c["id"] for c in calls] == ids
     assert calls[1]["kwargs"] == {"scenario": "corridor"}
     module, attr = calls[0]["entry_point"].split(":")
@@ -87,7 +98,8 @@ def test_with_gymnasium_ids_are_registered_and_spaces_are_gymnasiums(tmp_path, a
         import gymnasium, gymnasium.spaces
         import atom_gym
         assert atom_gym.GYMNASIUM_AVAILABLE
-        assert atom_gym.REGISTERED_IDS == ["AtomGym/exchange-v0", "AtomGym/corridor-v0", "AtomGym/doorway-v0"]
+        assert atom_gym.REGISTERED_IDS == [f"AtomGym/{{s}}-v0" for s in atom_gym.registration.BUILTIN_SCENARIOS]
+        assert atom_gym.REGISTERED_IDS[:3] == ["AtomGym/exchange-v0", "AtomGym/corridor-v0", "AtomGym/doorway-v0"]
         assert gymnasium.registry["AtomGym/exchange-v0"] == ("atom_gym.registration:make_env", {{"scenario": "exchange"}})
         assert issubclass(atom_gym.AtomEnv, gymnasium.Env)
         env = atom_gym.AtomEnv({address!r}, "exchange")

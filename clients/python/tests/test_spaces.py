@@ -5,10 +5,11 @@ import pytest
 
 import atom_gym
 from atom_gym import Box
+from atom_gym.registration import BUILTIN_SCENARIOS
 from helpers import run_episode
 
 
-@pytest.mark.parametrize("scenario", ["exchange", "corridor", "doorway"])
+@pytest.mark.parametrize("scenario", BUILTIN_SCENARIOS)
 def test_spaces_match_the_spec(address, scenario):
     with atom_gym.AtomEnv(address, scenario) as env:
         n = env.num_agents
@@ -29,7 +30,7 @@ def test_spaces_match_the_spec(address, scenario):
         assert np.all(obs_space.low <= obs_space.high)
 
 
-@pytest.mark.parametrize("scenario", ["exchange", "corridor", "doorway"])
+@pytest.mark.parametrize("scenario", BUILTIN_SCENARIOS)
 def test_every_observation_lies_in_the_observation_space(address, scenario):
     with atom_gym.AtomEnv(address, scenario) as env:
         env.action_space.seed(0)
