@@ -293,8 +293,6 @@ fi
 field() { awk -v k="$1" '$1 == k { print $2 }' "$work/job.txt"; }
 job_env() { sed -n "s/^$1=//p" "$work/job.env"; }
 completions=$(field completions)
-[[ "$(job_env SCENARIOS)" == exchange,corridor,doorway ]] \
-  || fail "[5/7] the Job's SCENARIOS ($(job_env SCENARIOS)) is not atom-bench's 'all': no unsharded run to compare with"
 results=$work/sweep-results
 mkdir -p "$results" && chown 10001:10001 "$results"  # the claim, writable for fsGroup 10001
 job_run=(--label "$label" --security-opt no-new-privileges --cap-drop ALL --user "$(field user)" --read-only
@@ -305,7 +303,7 @@ for ((i = 0; i < completions; i++)); do
     || fail "[5/7] sweep shard $i failed: $(tail -n 3 "$work/shard-$i.log")"
 done
 podman run --name "atom-check-$run_id-unsharded" "${job_run[@]}" "$image" -c \
-  "exec atom-bench --scenario all --seed $(job_env FIRST_SEED) --seeds $(job_env SEEDS) --jobs 2 --no-plots --out $(field results)/unsharded $(job_env EXTRA_ARGS)" \
+  "exec atom-bench --scenario $(job_env SCENARIO) --seed $(job_env FIRST_SEED) --seeds $(job_env SEEDS) --jobs 2 --no-plots --out $(field results)/unsharded $(job_env EXTRA_ARGS)" \
   >"$work/unsharded.log" 2>&1 || fail "[5/7] the unsharded sweep failed: $(tail -n 3 "$work/unsharded.log")"
 "$py" deploy/kube_variant.py merge --results "$results" --out "$work/merged-metrics.csv" >"$work/merge.log" \
   || fail "[5/7] could not merge the shards' metrics.csv"

@@ -13,8 +13,9 @@
       and its shell script to S, and prints `completions N`, `user UID:GID`, `results PATH`,
       `tmp PATH` lines.
   kube_variant.py merge --results DIR --out FILE
-      Merges DIR/<scenario>-seed<seed>/metrics.csv into one file in atom-bench's own row order
-      (scenario as in `--scenario all`, predictor, seed, round).
+      Merges DIR/seed<seed>/metrics.csv (one shard per seed, each over the same scenarios) into
+      one file in atom-bench's own row order: scenario and predictor in the order the shards
+      list them, then seed, then round.
 """
 
 import argparse
@@ -86,21 +87,17 @@ def job(args):
     with open(args.script_file, "w", encoding="utf-8") as f:
         f.write(container["args"][0])
     mounts = {m["name"]: m["mountPath"] for m in container.get("volumeMounts", [])}
-    scenarios = env["SCENARIOS"].split(",")
-    print("completions", len(scenarios) * int(env["SEEDS"]))
+    print("completions", int(env["SEEDS"]))
     print("user", f'{pod["securityContext"]["runAsUser"]}:{pod["securityContext"]["runAsGroup"]}')
     print("results", mounts["results"])
     print("tmp", mounts["tmp"])
 
 
-SCENARIO_ORDER = ["exchange", "corridor", "doorway"]  # atom-bench --scenario all
-
-
 def merge(args):
-    header, rows, predictors = None, [], []
-    shards = sorted(glob.glob(os.path.join(args.results, "*-seed*", "metrics.csv")))
+    header, rows, scenarios, predictors = None, [], [], []
+    shards = sorted(glob.glob(os.path.join(args.results, "seed*", "metrics.csv")))
     if not shards:
-        sys.exit(f"kube_variant: no */metrics.csv in {args.results}")
+        sys.exit(f"kube_variant: no seed*/metrics.csv in {args.results}")
     for path in shards:
         with open(path, encoding="utf-8") as f:
             lines = f.read().splitlines(keepends=True)
@@ -110,9 +107,10 @@ def merge(args):
             sys.exit(f"kube_variant: {path}: another header")
         for i, line in enumerate(lines[1:]):
             scenario, predictor, _, seed = line.split(",")[:4]
-            if predictor not in predictors:
-                predictors.append(predictor)
-            rows.append(((SCENARIO_ORDER.index(scenario), predictors.index(predictor), int(seed), i), line))
+            for name, seen in ((scenario, scenarios), (predictor, predictors)):
+                if name not in seen:
+                    seen.append(name)
+            rows.append(((scenarios.index(scenario), predictors.index(predictor), int(seed), i), line))
     with open(args.out, "w", encoding="utf-8") as f:
         f.write(header + "".join(line for _, line in sorted(rows)))
     print(f"{len(rows)} rows from {len(shards)} shards")

@@ -1,11 +1,12 @@
-# The benchmark sweep as an Indexed Job: completion index i runs scenario SCENARIOS[i mod S]
-# with seed FIRST_SEED + i div S (S = number of scenarios), every predictor, all rounds —
-# completions = S × SEEDS pods, `parallelism` at a time, each an independent closed-loop run
-# (atom-bench in-process: nothing shared, so it scales with the cluster). EXTRA_ARGS is
-# appended to atom-bench's arguments: e.g. "--server atomd.atom-gym.svc:50051
-# --auth-token-file /run/secrets/atomd/token" (with the token Secret mounted there) runs the
-# same sweep through the service, "--predictors cv,sf --rounds 2" a smaller one.
-# Results: /results/<scenario>-seed<seed>/ on the atom-bench-results claim.
+# The benchmark sweep as an Indexed Job: completion index i runs atom-bench on SCENARIO (default
+# "all": every built-in scenario, read from the image's atom-bench, so the Job names none) with
+# seed FIRST_SEED + i, every predictor, all rounds — completions = SEEDS pods, `parallelism` at a
+# time, each an independent closed-loop run (atom-bench in-process: nothing shared, so it scales
+# with the cluster). EXTRA_ARGS is appended to atom-bench's arguments: e.g.
+# "--server atomd.atom-gym.svc:50051 --auth-token-file /run/secrets/atomd/token" (with the token
+# Secret mounted there) runs the same sweep through the service, "--predictors cv,sf --rounds 2"
+# a smaller one. Results: /results/seed<seed>/ on the atom-bench-results claim;
+# deploy/kube_variant.py merge joins the shards' metrics.csv in atom-bench's own row order.
 apiVersion: batch/v1
 kind: Job
 metadata:
@@ -16,7 +17,7 @@ metadata:
     app.kubernetes.io/part-of: atom-gym
 spec:
   completionMode: Indexed
-  completions: 12  # 3 scenarios × 4 seeds: keep equal to |SCENARIOS| × SEEDS below
+  completions: 4  # one pod per seed: keep equal to SEEDS below
   parallelism: 4
   backoffLimit: 6
   template:
@@ -37,8 +38,8 @@ spec:
           image: atom-gym:latest
           imagePullPolicy: IfNotPresent
           env:
-            - name: SCENARIOS
-              value: "exchange,corridor,doorway"
+            - name: SCENARIO
+              value: "all"
             - name: SEEDS
               value: "4"
             - name: FIRST_SEED
@@ -50,14 +51,11 @@ spec:
           args:
             - |
               set -eu
-              n=$(echo "$SCENARIOS" | tr ',' '\n' | wc -l)
-              i=$JOB_COMPLETION_INDEX
-              scenario=$(echo "$SCENARIOS" | tr ',' '\n' | sed -n "$((i % n + 1))p")
-              seed=$((FIRST_SEED + i / n))
-              echo "index $i: scenario $scenario seed $seed"
+              seed=$((FIRST_SEED + JOB_COMPLETION_INDEX))
+              echo "index $JOB_COMPLETION_INDEX: scenario $SCENARIO seed $seed"
               # EXTRA_ARGS is split into words on purpose (no quotes inside it).
-              exec atom-bench --scenario "$scenario" --seed "$seed" --seeds 1 --jobs 2 --no-plots \
-                --out "/results/${scenario}-seed${seed}" $EXTRA_ARGS
+              exec atom-bench --scenario "$SCENARIO" --seed "$seed" --seeds 1 --jobs 2 --no-plots \
+                --out "/results/seed${seed}" $EXTRA_ARGS
           resources:
             requests:
               cpu: "2"

@@ -244,16 +244,17 @@ class KubernetesTest(unittest.TestCase):
         # The files are group-readable for fsGroup, atomd's group.
         self.assertEqual(pod["securityContext"].get("fsGroup"), pod["securityContext"]["runAsGroup"])
 
-    def test_indexed_job_shards_scenarios_times_seeds(self):
+    def test_indexed_job_shards_one_pod_per_seed(self):
         (job,) = self.by_kind["Job"]
         spec = job["spec"]
         self.assertEqual(spec["completionMode"], "Indexed")
         pod = spec["template"]["spec"]
         (container,) = pod["containers"]
         env = {e["name"]: e["value"] for e in container["env"]}
-        scenarios = env["SCENARIOS"].split(",")
+        # The scenarios come from the image's atom-bench ("all"), not from a list in the Job.
+        self.assertEqual(env["SCENARIO"], "all")
         seeds = int(env["SEEDS"])
-        self.assertEqual(spec["completions"], len(scenarios) * seeds)
+        self.assertEqual(spec["completions"], seeds)
         self.assertLessEqual(spec["parallelism"], spec["completions"])
         self.assertIn("cpu", container["resources"]["requests"])
         claims = {d["metadata"]["name"] for d in self.by_kind["PersistentVolumeClaim"]}
@@ -269,11 +270,11 @@ class KubernetesTest(unittest.TestCase):
                                  env={**env, "JOB_COMPLETION_INDEX": str(i), "PATH": os.environ["PATH"]}).stdout
             line = [l for l in out.splitlines() if l.startswith("atom-bench")][0]
             argv = shlex.split(line)
-            runs.append((argv[argv.index("--scenario") + 1], int(argv[argv.index("--seed") + 1])))
-        expected = [(s, int(env["FIRST_SEED"]) + k) for k in range(seeds) for s in scenarios]
-        self.assertEqual(sorted(runs), sorted(expected))
-        self.assertEqual(len(set(runs)), len(runs))
-
+            runs.append((argv[argv.index("--scenario") + 1], int(argv[argv.index("--seed") + 1]),
+                         argv[argv.index("--seeds") + 1], argv[argv.index("--out") + 1]))
+        first = int(env["FIRST_SEED"])
+        expected = [("all", first + k, "1", f"/results/seed{first + k}") for k in range(seeds)]
+        self.assertEqual(runs, expected)
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser()
