@@ -27,6 +27,7 @@ add_library(atom
   ilq_game_solver.cc
   thread_pool.cc
   atom_predictor.cc
+  local_games.cc
   predictors.cc
   ukf.cc
   social_force.cc

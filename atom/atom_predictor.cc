@@ -6,6 +6,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "atom/local_games.h"
 
 namespace atom {
 namespace {
@@ -19,6 +20,11 @@ absl::Status CheckPositive(double v, const char* name) {
 }
 
 }  // namespace
+
+BehaviourParams PriorTheta(const SceneSpec& scene, const AtomPredictorParams& params, int agent) {
+  if (!params.priors.empty()) return params.priors[agent];
+  return scene.kinds[agent] == AgentKind::kRobot ? params.robot_prior : params.human_prior;
+}
 
 absl::StatusOr<std::unique_ptr<AtomPredictor>> AtomPredictor::Create(const SceneSpec& scene,
                                                                      const AtomPredictorParams& params) {
@@ -43,6 +49,16 @@ absl::StatusOr<std::unique_ptr<AtomPredictor>> AtomPredictor::Create(const Scene
   }
   if (params.threads < 1 || params.threads > 64)
     return absl::InvalidArgumentError("atom params: threads must be in 1..64");
+  if (params.local_game_neighbours < 0 || params.local_game_neighbours >= kMaxSceneAgents) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("atom params: local_game_neighbours must be in 0..", kMaxSceneAgents - 1));
+  }
+  // The joint game's workspaces grow as N³ and an iteration as N⁴ (cost_model.h): 16 agents.
+  if (!UsesLocalGames(scene, params) && scene.num_agents() > kMaxAgents) {
+    return absl::InvalidArgumentError(absl::StrCat("scene.agents: ", scene.num_agents(), " agents, need 1..",
+                                                   kMaxAgents, " for the joint game (up to ", kMaxSceneAgents,
+                                                   " with local games: local_game_neighbours)"));
+  }
   auto predictor = std::unique_ptr<AtomPredictor>(new AtomPredictor(scene, params));
   if (absl::Status s = predictor->Initialize(); !s.ok()) return s;
   return predictor;
@@ -51,7 +67,29 @@ absl::StatusOr<std::unique_ptr<AtomPredictor>> AtomPredictor::Create(const Scene
 AtomPredictor::AtomPredictor(SceneSpec scene, AtomPredictorParams params)
     : scene_(std::move(scene)), params_(std::move(params)) {}
 
+AtomPredictor::~AtomPredictor() = default;
+
+const Eigen::VectorXd& AtomPredictor::theta() const { return local_ ? local_->theta() : filter_->mean(); }
+
+const Eigen::MatrixXd& AtomPredictor::theta_covariance() const {
+  return local_ ? local_->theta_covariance() : filter_->covariance();
+}
+
 absl::Status AtomPredictor::Initialize() {
+  if (UsesLocalGames(scene_, params_)) {
+    for (int i = 0; i < scene_.num_agents(); ++i) {
+      const BehaviourParams b = PriorTheta(scene_, params_, i);
+      if (b.v_max < params_.theta_min.v_max || b.v_max > params_.theta_max.v_max ||
+          b.preferred_distance < params_.theta_min.preferred_distance ||
+          b.preferred_distance > params_.theta_max.preferred_distance) {
+        return absl::InvalidArgumentError("atom params: the prior θ lies outside [theta_min, theta_max]");
+      }
+    }
+    absl::StatusOr<std::unique_ptr<LocalGames>> local = LocalGames::Create(scene_, params_);
+    if (!local.ok()) return local.status();
+    local_ = *std::move(local);
+    return absl::OkStatus();
+  }
   const int N = scene_.num_agents();
   GameSpec game;
   game.dynamics.assign(N, params_.dynamics);
@@ -78,9 +116,7 @@ absl::Status AtomPredictor::Initialize() {
   const int L = 2 * N;
   Eigen::VectorXd prior(L), lower(L), upper(L), p0(L), q(L);
   for (int i = 0; i < N; ++i) {
-    const BehaviourParams& b = !params_.priors.empty()                ? params_.priors[i]
-                               : scene_.kinds[i] == AgentKind::kRobot ? params_.robot_prior
-                                                                      : params_.human_prior;
+    const BehaviourParams b = PriorTheta(scene_, params_, i);
     prior.segment<2>(2 * i) << b.v_max, b.preferred_distance;
     lower.segment<2>(2 * i) << params_.theta_min.v_max, params_.theta_min.preferred_distance;
     upper.segment<2>(2 * i) << params_.theta_max.v_max, params_.theta_max.preferred_distance;
@@ -118,6 +154,7 @@ absl::Status AtomPredictor::Initialize() {
 }
 
 void AtomPredictor::BeginRound() {
+  if (local_) local_->BeginRound();
   has_previous_ = false;
   step_ = 0;
 }
@@ -193,6 +230,7 @@ absl::StatusOr<Prediction> AtomPredictor::ObserveInterruptible(const JointObserv
                                                                const Interrupt& interrupt) {
   const Clock::time_point start = Clock::now();
   if (absl::Status s = ValidateObservation(scene_, obs); !s.ok()) return s;
+  if (local_) return local_->Observe(obs, interrupt);
   IlqGameSolver& solver = *predictor_solver_;
   int unconverged = 0;
   int completed = 0;

@@ -19,6 +19,11 @@
 //
 // game_static is this predictor with adapt = false: θ stays at the prior (the ablation).
 //
+// Large scenes: with local_game_neighbours = k > 0 and more than k + 1 agents, each agent's
+// prediction and θ come from its own game with its k nearest neighbours and its own UKF
+// (atom/local_games.h: the maths, and what it approximates); up to kMaxSceneAgents agents. With
+// N ≤ k + 1 the predictor is the joint game above, exactly.
+//
 // Interrupts (ObserveInterruptible, atom/interrupt.h). Every game solve of the Observe — the
 // sigma-point solves on all threads, then the prediction — checks the same Interrupt between
 // iterations; sigma-point solves not yet started when it trips are skipped.
@@ -77,7 +82,19 @@ struct AtomPredictorParams {
   bool adapt = true;                        // false: game_static
   bool reset_covariance_each_step = false;  // the authors' variant: P ← P0 before every update
   int threads = 1;                          // sigma-point solves in parallel (1 = inline)
+  // k > 0: local interaction games (atom/local_games.h) when the scene has more than k + 1
+  // agents, each agent's prediction from a game with its k nearest neighbours; 0 (or N ≤ k + 1):
+  // the joint game over all agents, which allows at most kMaxAgents of them.
+  int local_game_neighbours = 0;
 };
+
+// The k of local games that the tools use (measured: README "Local interaction games").
+inline constexpr int kDefaultLocalGameNeighbours = 4;
+
+// Agent `agent`'s prior θ under `params` (per agent if params.priors is set, else by kind).
+BehaviourParams PriorTheta(const SceneSpec& scene, const AtomPredictorParams& params, int agent);
+
+class LocalGames;
 
 class AtomPredictor final : public Predictor {
  public:
@@ -90,8 +107,11 @@ class AtomPredictor final : public Predictor {
   absl::StatusOr<Prediction> Observe(const JointObservation& obs) override;
   absl::StatusOr<Prediction> ObserveInterruptible(const JointObservation& obs, const Interrupt& interrupt) override;
 
-  const Eigen::VectorXd& theta() const { return filter_->mean(); }
-  const Eigen::MatrixXd& theta_covariance() const { return filter_->covariance(); }
+  ~AtomPredictor() override;
+
+  // θ̂ stacked over the agents and its covariance (block-diagonal with local games).
+  const Eigen::VectorXd& theta() const;
+  const Eigen::MatrixXd& theta_covariance() const;
   const AtomPredictorParams& params() const { return params_; }
 
  private:
@@ -105,6 +125,7 @@ class AtomPredictor final : public Predictor {
 
   SceneSpec scene_;
   AtomPredictorParams params_;
+  std::unique_ptr<LocalGames> local_;  // set: local games (then none of the joint game's members below)
   std::unique_ptr<ThreadPool> pool_;
   std::unique_ptr<IlqGameSolver> predictor_solver_;
   std::vector<std::unique_ptr<IlqGameSolver>> sigma_solvers_;  // one per worker

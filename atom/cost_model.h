@@ -25,7 +25,15 @@
 // (solver.max_time_s, when set, also caps each solve: worst uses min(iterations · t_it, max_time_s)
 // per solve). Real Observes lie in between: warm-started solves of a smooth scene converge in a
 // few iterations, crowded ones (16 agents swapping places) run into their caps.
+//
+// Local games (atom/local_games.h: k = local_game_neighbours > 0, N > k + 1): t_it is that of a
+// (k+1)-agent game; each of the N egos runs 4 sigma-point solves then its prediction on one
+// worker, ⌈N / threads⌉ egos per worker:
+//   least = t_it · ⌈N / threads⌉ · (4 + 1),   worst = t_it · ⌈N / threads⌉ · (4 · sigma_max_iterations +
+//   max_iterations).
 #pragma once
+
+#include <cstdint>
 
 #include "atom/atom_predictor.h"
 #include "atom/dynamics.h"
@@ -40,13 +48,21 @@ double EstimateIterationSeconds(int agents, int horizon, DynamicsKind dynamics, 
 struct ObserveCost {
   double iteration_s = 0.0;  // t_it of one game solve
   int sigma_solves = 0;      // game solves of the belief update (0 for game_static)
-  int sigma_rounds = 0;      // ⌈sigma_solves / threads⌉: how many of them one worker runs in turn
-  double least_s = 0.0;      // lower bound of an update Observe (see the banner)
-  double worst_s = 0.0;      // upper bound: every solve runs to its budget
+  int sigma_rounds = 0;      // how many of them one worker runs in turn (⌈sigma_solves / threads⌉ for a joint game)
+  int prediction_rounds = 1;  // prediction solves one worker runs in turn (local games: one per ego)
+  double least_s = 0.0;       // lower bound of an update Observe (see the banner)
+  double worst_s = 0.0;       // upper bound: every solve runs to its budget
 };
 
 // The cost of one Observe of an AtomPredictor on `scene` with `params` (params.adapt false:
 // game_static). Pure arithmetic, no allocation: callable anywhere, e.g. on a gRPC reactor thread.
 ObserveCost EstimateAtomObserveCost(const SceneSpec& scene, const AtomPredictorParams& params);
+
+// Bytes an AtomPredictor session on `scene` holds: the iterative-LQ workspaces hold a few
+// joint-state matrices per player and knot (measured: 16 single-integrator agents over 200
+// steps, 93 MB per solver). A joint game has one solver for the prediction and, filtering θ,
+// one per thread; local games two per ego (prediction, sigma points), and two more while an
+// ego's member set changes.
+std::int64_t EstimateAtomSessionBytes(const SceneSpec& scene, const AtomPredictorParams& params);
 
 }  // namespace atom

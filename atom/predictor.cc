@@ -27,8 +27,8 @@ absl::StatusOr<Prediction> Predictor::ObserveInterruptible(const JointObservatio
 
 absl::Status ValidateScene(const SceneSpec& scene) {
   const int n = scene.num_agents();
-  if (n < 1 || n > kMaxAgents) {
-    return absl::InvalidArgumentError(absl::StrCat("scene.agents: ", n, " agents, need 1..", kMaxAgents));
+  if (n < 1 || n > kMaxSceneAgents) {
+    return absl::InvalidArgumentError(absl::StrCat("scene.agents: ", n, " agents, need 1..", kMaxSceneAgents));
   }
   if (static_cast<int>(scene.goals.size()) != n || static_cast<int>(scene.radii.size()) != n) {
     return absl::InvalidArgumentError(absl::StrCat("scene: ", n, " agent kinds but ", scene.goals.size(), " goals and ",

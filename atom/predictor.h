@@ -84,10 +84,13 @@ class Predictor {
   virtual absl::StatusOr<Prediction> ObserveInterruptible(const JointObservation& obs, const Interrupt& interrupt);
 };
 
-// Validates a scene (sizes agree, finite numbers, dt > 0, horizon in [1, kMaxHorizon], ...).
+// Validates a scene (1..kMaxSceneAgents agents, sizes agree, finite numbers, dt > 0, horizon in [1, kMaxHorizon], ...).
 // The magnitude bounds keep the solvers' arithmetic well-conditioned: a finite but absurd input
 // (a velocity of 1e308 m/s) is refused here instead of failing inside a game solve.
+// kMaxAgents bounds a joint game (and the env's scenarios); other predictors, and AToM with
+// local games (atom_predictor.h), take scenes of up to kMaxSceneAgents agents.
 inline constexpr int kMaxAgents = 16;
+inline constexpr int kMaxSceneAgents = 64;
 inline constexpr int kMaxHorizon = 200;
 inline constexpr double kMaxCoordinate = 1e6;     // m: |x|, |y| of positions, goals, obstacles
 inline constexpr double kMaxObservedSpeed = 1e2;  // m/s: |vx|, |vy| of an observation

@@ -23,15 +23,8 @@ AtomPredictorParams GameParams(const PredictorConfig& config, bool adapt) {
   return params;
 }
 
-// Measured: the iterative-LQ workspaces hold a few joint-state matrices per player and knot
-// (16 single-integrator agents over 200 steps: 93 MB per solver). One solver predicts; a θ
-// filter has one more per thread for the sigma points.
 std::int64_t GameSessionBytes(const SceneSpec& scene, const PredictorConfig& config, bool adapt) {
-  const std::int64_t n = scene.num_agents();
-  const std::int64_t knots = scene.horizon + 1;
-  const std::int64_t joint = n * StateDim(config.atom.dynamics);
-  const std::int64_t solvers = 1 + (adapt ? std::max(1, config.atom.threads) : 0);
-  return solvers * 32 * n * knots * joint * joint + (64 << 10);
+  return EstimateAtomSessionBytes(scene, GameParams(config, adapt));
 }
 
 // cv and sf: a few vectors per agent and knot.
