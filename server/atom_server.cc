@@ -54,6 +54,9 @@ absl::Status CheckOptions(const ServerOptions& o) {
   if (o.max_predictor_threads < 1 || o.max_predictor_threads > 64) {
     return absl::InvalidArgumentError("--max-predictor-threads: must be in 1..64");
   }
+  if (o.max_agents < 1 || o.max_agents > kMaxSceneAgents) {
+    return absl::InvalidArgumentError(absl::StrCat("--max-agents: must be in 1..", kMaxSceneAgents));
+  }
   if (!(o.max_observe_seconds >= 0.0)) return absl::InvalidArgumentError("--max-observe-seconds: must be >= 0");
   if (o.tls_cert_pem.empty() != o.tls_key_pem.empty()) {
     return absl::InvalidArgumentError("--tls-cert and --tls-key: give both or neither");

@@ -28,6 +28,7 @@
 
 #include "absl/strings/ascii.h"
 #include "absl/time/time.h"
+#include "atom/predictor.h"
 #include "env/vector_env.h"
 #include "server/atom_server.h"
 
@@ -147,6 +148,10 @@ int main(int argc, char** argv) {
   app.add_option("--max-predictor-threads", options.max_predictor_threads, "largest AtomConfig.threads per session")
       ->capture_default_str()
       ->check(InRange(1, 64));
+  app.add_option("--max-agents", options.max_agents,
+                 "most agents in a predictor session (joint games: 16; more with AtomConfig.local_game_neighbours)")
+      ->capture_default_str()
+      ->check(InRange(1, atom::kMaxSceneAgents));
   app.add_option("--max-observe-seconds", options.max_observe_seconds,
                  "deadline of one Observe, all its game solves together (0: none)")
       ->capture_default_str()

@@ -45,6 +45,9 @@ struct ServerOptions {
   std::int64_t max_scenario_bytes = 256 << 10;
   // Largest AtomConfig.threads a session may ask for.
   int max_predictor_threads = 4;
+  // Most agents in a predictor session's scene, 1..64 (atom::kMaxSceneAgents); joint games take
+  // at most 16 whatever this says (AtomConfig.local_game_neighbours).
+  int max_agents = 64;
   // Deadline of one Observe (s), for all its game solves together, counted from when a worker
   // starts it: at the deadline it answers the best iterate, flagged "max_time". 0 = none.
   double max_observe_seconds = 60.0;

@@ -231,6 +231,11 @@ absl::Status ApplyAtom(const v1::AtomConfig& p, const SceneSpec& scene, const v1
     }
     out->threads = static_cast<int>(p.threads());
   }
+  if (p.local_game_neighbours() >= static_cast<std::uint32_t>(kMaxSceneAgents)) {
+    return Bad(f + ".local_game_neighbours",
+               absl::StrCat(p.local_game_neighbours(), ", need 0..", kMaxSceneAgents - 1));
+  }
+  out->local_game_neighbours = static_cast<int>(p.local_game_neighbours());
   return absl::OkStatus();
 }
 
@@ -282,8 +287,8 @@ absl::Status ApplySf(const v1::SocialForceConfig& p, const SceneSpec& scene, SfP
 absl::StatusOr<SceneSpec> SceneFromProto(const v1::Scene& proto, std::string_view field_view) {
   const std::string field(field_view);
   const int n = proto.agents_size();
-  if (n < 1 || n > kMaxAgents) {
-    return Bad(field + ".agents", absl::StrCat(n, " agents, need 1..", kMaxAgents));
+  if (n < 1 || n > kMaxSceneAgents) {
+    return Bad(field + ".agents", absl::StrCat(n, " agents, need 1..", kMaxSceneAgents));
   }
   SceneSpec scene;
   bool any_human = false;

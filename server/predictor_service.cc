@@ -112,6 +112,11 @@ absl::Status PredictorServiceImpl::DoCreate(const grpc::CallbackServerContext* c
   };
   absl::StatusOr<SceneSpec> scene = SceneFromProto(request.scene());
   if (!scene.ok()) return scene.status();
+  if (scene->num_agents() > core_.options.max_agents) {
+    return absl::InvalidArgumentError(absl::StrCat("scene.agents: ", scene->num_agents(),
+                                                   " agents, the server takes at most ", core_.options.max_agents,
+                                                   " (--max-agents)"));
+  }
   absl::StatusOr<PredictorConfig> config =
       PredictorConfigFromProto(request.config(), *scene, core_.limits, &request.scene());
   if (!config.ok()) return config.status();
@@ -126,7 +131,8 @@ absl::Status PredictorServiceImpl::DoCreate(const grpc::CallbackServerContext* c
           "scene: %d agents over horizon %d with predictor '%s' (%d sigma-point solves on %d thread(s) + the "
           "prediction, about %.3g s per solver iteration) need at least %.3g s per Observe even if every game "
           "solve converged at once, over %g x the server's budget of %g s (--max-observe-seconds): use fewer "
-          "agents, a shorter scene.horizon, more config.atom.threads, or game_static",
+          "agents, a shorter scene.horizon, more config.atom.threads, config.atom.local_game_neighbours, or "
+          "game_static",
           scene->num_agents(), scene->horizon, request.predictor(), cost.sigma_solves,
           std::max(1, config->atom.threads), cost.iteration_s, cost.least_s, kRefuseFactor, budget));
     }

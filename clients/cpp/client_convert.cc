@@ -227,6 +227,7 @@ void PredictorConfigToProto(const PredictorConfig& config, v1::PredictorConfig* 
   atom->set_threads(static_cast<std::uint32_t>(std::max(1, a.threads)));
   atom->set_sigma_tolerance(a.sigma_tolerance);
   atom->set_sigma_max_iterations(static_cast<std::uint32_t>(std::max(0, a.sigma_max_iterations)));
+  atom->set_local_game_neighbours(static_cast<std::uint32_t>(std::max(0, a.local_game_neighbours)));
 
   const SfPredictorParams& s = config.sf;
   v1::SocialForceConfig* sf = proto->mutable_sf();

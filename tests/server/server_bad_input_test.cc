@@ -308,9 +308,18 @@ TEST_F(BadInputTest, CreateSessionWithoutAgentsIsInvalid) {
 
 TEST_F(BadInputTest, CreateSessionTooManyAgentsIsInvalid) {
   v1::CreateSessionRequest request = GoodSession();
-  while (request.scene().agents_size() <= kMaxAgents)
+  while (request.scene().agents_size() <= kMaxSceneAgents)
     *request.mutable_scene()->add_agents() = request.scene().agents(0);
-  ExpectError(CreateSession(request), absl::StatusCode::kInvalidArgument, "scene.agents: 17 agents, need 1..16");
+  ExpectError(CreateSession(request), absl::StatusCode::kInvalidArgument, "scene.agents: 65 agents, need 1..64");
+  // A joint game takes kMaxAgents; local interaction games more.
+  v1::CreateSessionRequest joint = GoodSession("atom");
+  while (joint.scene().agents_size() <= kMaxAgents) *joint.mutable_scene()->add_agents() = joint.scene().agents(0);
+  ExpectError(CreateSession(joint), absl::StatusCode::kInvalidArgument,
+              "scene.agents: 17 agents, need 1..16 for the joint game");
+  joint.mutable_config()->mutable_atom()->set_local_game_neighbours(4);
+  EXPECT_TRUE(CreateSession(joint).ok());
+  joint.mutable_config()->mutable_atom()->set_local_game_neighbours(kMaxSceneAgents);
+  ExpectError(CreateSession(joint), absl::StatusCode::kInvalidArgument, "config.atom.local_game_neighbours: 64");
 }
 
 TEST_F(BadInputTest, CreateSessionZeroHorizonIsInvalid) {
@@ -535,6 +544,20 @@ TEST(BadInputLimitsTest, TooManySessionsIsResourceExhausted) {
   ExpectError(predictors.CreateSession(request).status(), absl::StatusCode::kResourceExhausted,
               "too many open sessions");
   ExpectStillServes(connection);
+}
+
+TEST(BadInputLimitsTest, MaxAgentsBoundsSessions) {
+  server::ServerOptions options = testing::TestServerOptions();
+  v1::CreateSessionRequest request;
+  request.set_predictor("cv");
+  client::SceneToProto(env::MakeEnv("doorway")->MakeScene(10), request.mutable_scene());
+  options.max_agents = request.scene().agents_size() - 1;
+  auto server = TestServer::Start(options);
+  auto connection = server->Connect();
+  PredictorClient predictors(connection);
+  ExpectError(predictors.CreateSession(request).status(), absl::StatusCode::kInvalidArgument, "(--max-agents)");
+  request.mutable_scene()->mutable_agents()->RemoveLast();
+  EXPECT_TRUE(predictors.CreateSession(request).ok());
 }
 
 TEST(BadInputLimitsTest, SessionMemoryBudgetIsResourceExhausted) {

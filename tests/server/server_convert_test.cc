@@ -75,6 +75,7 @@ TEST(ServerConvertTest, EveryConfigFieldTravelsExactly) {
   c.atom.solver.min_trust_region = 1e-7;
   c.atom.sigma_tolerance = 2e-3;
   c.atom.sigma_max_iterations = 21;
+  c.atom.local_game_neighbours = 3;
   c.atom.human_prior = {0.9, 1.9};
   c.atom.robot_prior = {0.7, 1.7};
   c.atom.priors = {{0.5, 1.0}, {0.6, 1.1}, {0.7, 1.2}};
@@ -110,6 +111,7 @@ TEST(ServerConvertTest, EveryConfigFieldTravelsExactly) {
   EXPECT_EQ(sent.SerializeAsString(), again.SerializeAsString());
   EXPECT_EQ(received->atom.priors.size(), 3u);
   EXPECT_EQ(received->atom.sigma_max_iterations, 21);
+  EXPECT_EQ(received->atom.local_game_neighbours, 3);
   EXPECT_EQ(received->sf.preferred_speeds, c.sf.preferred_speeds);
 }
 
