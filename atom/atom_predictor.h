@@ -89,7 +89,7 @@ struct AtomPredictorParams {
 };
 
 // The k of local games that the tools use (measured: README "Local interaction games").
-inline constexpr int kDefaultLocalGameNeighbours = 4;
+inline constexpr int kDefaultLocalGameNeighbours = 2;
 
 // Agent `agent`'s prior θ under `params` (per agent if params.priors is set, else by kind).
 BehaviourParams PriorTheta(const SceneSpec& scene, const AtomPredictorParams& params, int agent);

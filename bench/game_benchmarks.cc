@@ -5,6 +5,11 @@
 //   BM_GameSolveCold/*_authors         a cold solve of the authors' model (below); s_per_iteration
 //   BM_AtomObserve/exchange, /corridor one Observe: UKF update (2L+1 sigma-point solves) and the
 //                                      prediction, cycling through a recorded round
+//   BM_AtomObserve/crowd/agents:N      the same with local games (k = kDefaultLocalGameNeighbours)
+//                                      on N people in two crossing streams at 2.5 Hz, horizon 12
+//                                      (ETH/UCY's), scripted walks, one round of 30 Observes;
+//                                      counters per Observe: the iterations of its slowest
+//                                      prediction solve, unconverged sigma-point solves
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -184,6 +189,65 @@ BENCHMARK_CAPTURE(BM_AtomObserve, corridor, "corridor")
     ->Arg(1)
     ->Arg(2)
     ->Unit(benchmark::kMicrosecond)
+    ->UseRealTime();
+
+// Two streams crossing at the origin (even agents east, odd ones north, 4 abreast on a 1.5 m
+// grid), agent 0 the robot; each walks at 0.8–1.0 m/s with a sideways sway. One round: 30 steps.
+std::vector<JointObservation> CrowdRound(int n, SceneSpec* scene) {
+  scene->kinds.clear();
+  scene->goals.clear();
+  scene->radii.clear();
+  std::vector<AgentState> agents(n);
+  for (int i = 0; i < n; ++i) {
+    scene->kinds.push_back(i == 0 ? AgentKind::kRobot : AgentKind::kHuman);
+    const double lateral = -2.25 + 1.5 * ((i / 2) % 4);
+    const double back = -6.0 - 1.5 * ((i / 2) / 4);
+    const bool east = i % 2 == 0;
+    scene->goals.push_back(east ? Vec2(14, lateral) : Vec2(lateral, 14));
+    scene->radii.push_back(0.25);
+    agents[i].position = east ? Vec2(back, lateral) : Vec2(lateral, back);
+  }
+  scene->dt = 0.4;
+  scene->horizon = 12;
+  std::vector<JointObservation> round;
+  for (int t = 0; t < 30; ++t) {
+    for (int i = 0; i < n; ++i) {
+      const Vec2 dir = i % 2 == 0 ? Vec2(1, 0) : Vec2(0, 1);
+      agents[i].velocity = (0.8 + 0.05 * (i % 5)) * dir + 0.1 * std::sin(0.7 * t + i) * Vec2(-dir.y(), dir.x());
+      if (t > 0) agents[i].position += scene->dt * agents[i].velocity;
+    }
+    round.push_back({t * scene->dt, agents});
+  }
+  return round;
+}
+
+void BM_AtomObserveCrowd(benchmark::State& state) {
+  SceneSpec scene;
+  const std::vector<JointObservation> round = CrowdRound(static_cast<int>(state.range(0)), &scene);
+  AtomPredictorParams params;
+  params.local_game_neighbours = kDefaultLocalGameNeighbours;
+  params.threads = static_cast<int>(state.range(1));
+  auto predictor = AtomPredictor::Create(scene, params).value();
+  size_t k = 0;
+  double iterations = 0, unconverged = 0;
+  for (auto _ : state) {
+    if (k == round.size()) {
+      k = 0;
+      predictor->BeginRound();
+    }
+    const Prediction p = predictor->Observe(round[k++]).value();
+    iterations += p.solver.iterations;
+    unconverged += p.solver.unconverged_sigma_solves;
+  }
+  state.counters["iterations"] = benchmark::Counter(iterations, benchmark::Counter::kAvgIterations);
+  state.counters["unconverged"] = benchmark::Counter(unconverged, benchmark::Counter::kAvgIterations);
+}
+BENCHMARK(BM_AtomObserveCrowd)
+    ->Name("BM_AtomObserve/crowd")
+    ->ArgNames({"agents", "threads"})
+    ->ArgsProduct({{8, 16, 32, 64}, {1, 2}})
+    ->Iterations(30)  // exactly one round: every step weighs the same for every N
+    ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
 }  // namespace
