@@ -33,6 +33,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -132,6 +133,7 @@ struct Args {
   std::string goals = "heading,track_end";
   int max_windows = 0;
   DatasetPrior prior;
+  int local_games = -1;  // --local-games; unset: kDefaultLocalGameNeighbours (closed loop), 0 (--dataset)
   std::string server;
   std::string auth_token_file;
   std::string tls_ca;
@@ -288,6 +290,9 @@ int RunClosedLoop(const Args& args) {
     return 2;
   }
   config.predictor_config.atom.solver.nash = args.nash == "feedback" ? NashKind::kFeedback : NashKind::kOpenLoop;
+  // Crowds (more than k + 1 agents) as local games; smaller scenes are the joint game, exactly.
+  config.predictor_config.atom.local_game_neighbours =
+      args.local_games >= 0 ? args.local_games : kDefaultLocalGameNeighbours;
   if (!args.server.empty()) {
     absl::StatusOr<std::shared_ptr<client::Connection>> connection = ConnectToServer(args);
     if (!connection.ok()) {
@@ -471,6 +476,13 @@ int Main(int argc, char** argv) {
   app.add_option("--prior-vmax", args.prior.v_max, "--dataset: AToM prior speed limit of a pedestrian (m/s)")
       ->check(FiniteIn(0.0, atom::bench::kMaxPriorSpeed, /*low_open=*/true))
       ->capture_default_str();
+  app.add_option(
+         "--local-games", args.local_games,
+         absl::StrCat("atom/game_static: local interaction games with K neighbours on scenes of more than K + 1 "
+                      "agents (0: the joint game; default ",
+                      atom::kDefaultLocalGameNeighbours,
+                      "); --dataset: whole windows through them instead of sub-scenes (default 0)"))
+      ->check(CLI::Range(0, 63));
   app.add_option("--prior-distance", args.prior.preferred_distance, "--dataset: AToM prior preferred distance (m)")
       ->check(FiniteIn(0.0, atom::bench::kMaxPriorDistance, /*low_open=*/false))
       ->capture_default_str();
@@ -506,6 +518,7 @@ int Main(int argc, char** argv) {
       return 2;
     }
     const bool predictors_given = app.count("--predictors") > 0;
+    args.prior.local_game_neighbours = std::max(args.local_games, 0);
     return atom::bench::CheckStdout(
         atom::bench::RunDatasetMode(args.dataset, predictors_given ? args.predictors : "cv,sf,atom", args.goals,
                                     args.max_windows, args.jobs, args.prior, args.out, args.command));
