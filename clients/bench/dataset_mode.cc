@@ -22,6 +22,7 @@ PredictorConfig RealDataConfig(const DatasetPrior& prior) {
   PredictorConfig config;
   config.atom.human_prior = {prior.v_max, prior.preferred_distance};
   config.atom.prior_sd = {0.5, 0.4};
+  config.atom.local_game_neighbours = prior.local_game_neighbours;
   config.sf.default_preferred_speed = 0.0;  // standing people keep standing
   return config;
 }
@@ -95,7 +96,9 @@ int RunDatasetMode(const std::string& data_dir, const std::string& predictors_ar
       options.predictor = p;
       options.max_windows_per_scene = max_windows;
       options.num_threads = jobs;
-      if (entry.observe_cost != nullptr) options.max_agents = kGameAgents;
+      if (entry.observe_cost != nullptr) {
+        options.max_agents = prior.local_game_neighbours > 0 ? kMaxSceneAgents : kGameAgents;
+      }
       std::string scene_name;
       options.progress = [&](std::int64_t done, std::int64_t total) {
         if (done == total || done % 500 == 0) {

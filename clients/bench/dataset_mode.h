@@ -21,6 +21,9 @@ namespace atom::bench {
 struct DatasetPrior {
   double v_max = 1.2;               // m/s
   double preferred_distance = 0.8;  // m
+  // --local-games K > 0: the game predictors see whole windows (up to 64 people) through local
+  // games with K neighbours (AtomPredictorParams::local_game_neighbours) instead of sub-scenes.
+  int local_game_neighbours = 0;
 };
 
 // dataset_metrics.csv is written into out_dir by the rule of output_dir.h (mode "dataset";

@@ -39,8 +39,9 @@ absl::Status ValidateOptions(const EvalOptions& o) {
   if (!(o.radius >= 0.0 && std::isfinite(o.radius))) {
     return absl::InvalidArgumentError("options.radius must be finite and >= 0");
   }
-  if (o.max_agents < 1 || o.max_agents > kMaxAgents) {
-    return absl::InvalidArgumentError(absl::StrCat("options.max_agents: ", o.max_agents, ", need 1..", kMaxAgents));
+  if (o.max_agents < 1 || o.max_agents > kMaxSceneAgents) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("options.max_agents: ", o.max_agents, ", need 1..", kMaxSceneAgents));
   }
   if (!(o.goal_params.heading_distance >= 0.0 && std::isfinite(o.goal_params.heading_distance))) {
     return absl::InvalidArgumentError("options.goal_params.heading_distance must be finite and >= 0");

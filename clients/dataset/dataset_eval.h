@@ -32,12 +32,12 @@
 //               the track ends with the window that position is the final ground truth, so the
 //               heading goal is used instead and the sample is counted in goal_fallbacks.
 //
-// Agent cap. ValidateScene allows kMaxAgents agents and UNIV windows have up to 57 people (and
-// a game solve grows fast with N). A window with n ≤ max_agents people is one scene, every
-// person scored; with n > max_agents every person is predicted in its own sub-scene — itself
-// as agent 0 plus its max_agents−1 nearest other counted people at the last observed frame
-// (ties: lower ped id) — and only agent 0 is scored. Predictors without interactions (CV) give
-// identical numbers either way.
+// Agent cap. ValidateScene allows kMaxSceneAgents (64) agents, a joint game kMaxAgents (16), and
+// UNIV windows have up to 57 people (a joint game's solve grows fast with N; AToM's local games,
+// AtomPredictorParams::local_game_neighbours, take whole windows). A window with n ≤ max_agents people is one scene,
+// every person scored; with n > max_agents every person is predicted in its own sub-scene — itself as agent 0 plus its
+// max_agents−1 nearest other counted people at the last observed frame (ties: lower ped id) — and only agent 0 is
+// scored. Predictors without interactions (CV) give identical numbers either way.
 //
 // Parallelism and determinism. Tasks (a window, or one target of a window) run on num_threads
 // std::threads pulling from a shared counter; each task writes only its own result slots, and
@@ -92,7 +92,7 @@ struct EvalOptions {
   double radius = 0.25;   // m, SceneSpec::radii of every person
   GoalParams goal_params;
   FirstVelocity first_velocity = FirstVelocity::kNextDifference;
-  int max_agents = kMaxAgents;    // agents per predictor scene, 1..kMaxAgents
+  int max_agents = kMaxAgents;    // agents per predictor scene, 1..kMaxSceneAgents
   int max_windows_per_scene = 0;  // 0: all
   int num_threads = 0;            // 0: std::thread::hardware_concurrency()
   // Called after each task with (samples done, samples in total) of the scene being evaluated;

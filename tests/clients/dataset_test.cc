@@ -551,7 +551,7 @@ TEST(EvaluateWindows, PredictorErrorsCarryTheWindow) {
     EXPECT_THAT(std::string(m.status().message()), HasSubstr("no solver"));
   }
   EvalOptions bad;
-  bad.max_agents = kMaxAgents + 1;
+  bad.max_agents = kMaxSceneAgents + 1;
   EXPECT_EQ(EvaluateScene(*scene, CvFactory(), bad).status().code(), absl::StatusCode::kInvalidArgument);
   bad = {};
   bad.dt = 0.0;
