@@ -1,4 +1,4 @@
-// The crowd scenario env/scenarios/crossing.textproto (issue 11 §2): 15 humans in three streams
+// The crowd scenario env/crowds/crowd_crossing.textproto (issue 11 §2): 15 humans in three streams
 // (12 social-force, 3 scripted) that change over 6 rounds, and AToM's local interaction games
 // running it in atom-bench's closed loop.
 #include <set>
@@ -14,11 +14,11 @@
 namespace atom {
 namespace {
 
-const std::string kCrossing = std::string(ATOM_SOURCE_DIR) + "/env/scenarios/crossing.textproto";
+const std::string kCrossing = std::string(ATOM_SOURCE_DIR) + "/env/crowds/crowd_crossing.textproto";
 
 TEST(CrossingScenario, IsACrowdThatEvolves) {
   const env::ScenarioSpec s = env::LoadScenario(kCrossing).value();
-  EXPECT_EQ(s.name, "crossing");
+  EXPECT_EQ(s.name, "crowd_crossing");
   ASSERT_EQ(s.num_agents(), 16);
   EXPECT_GT(s.num_agents(), kDefaultLocalGameNeighbours + 1);  // atom-bench runs it as local games
   ASSERT_EQ(s.num_rounds(), 6);
@@ -47,7 +47,7 @@ TEST(CrossingScenario, LocalGamesRunTheClosedLoop) {
   config.predictor_config.atom.local_game_neighbours = kDefaultLocalGameNeighbours;
   const std::vector<bench::RunResult> runs = bench::RunExperiment(config, {}).value();
   ASSERT_EQ(runs.size(), 2u);
-  const nlohmann::json s = bench::Summarize(runs)["scenarios"]["crossing"];
+  const nlohmann::json s = bench::Summarize(runs)["scenarios"]["crowd_crossing"];
   EXPECT_LT(s["atom"]["ade"]["mean"].get<double>(), s["cv"]["ade"]["mean"].get<double>());
   for (const bench::RunResult& run : runs) {
     ASSERT_EQ(run.rounds.size(), 6u);
