@@ -67,6 +67,7 @@ void AtomToProto(const AtomPredictorParams& a, v1::AtomConfig* atom) {
   atom->set_threads(static_cast<std::uint32_t>(std::max(1, a.threads)));
   atom->set_sigma_tolerance(a.sigma_tolerance);
   atom->set_sigma_max_iterations(Count(a.sigma_max_iterations));
+  atom->set_local_game_neighbours(Count(a.local_game_neighbours));
 }
 
 void SfToProto(const SfPredictorParams& s, v1::SocialForceConfig* sf) {
