@@ -25,7 +25,7 @@ grpc::ServerUnaryReactor* PredictorServiceImpl::ListPredictors(grpc::CallbackSer
                                                                v1::ListPredictorsResponse* response) {
   return RunUnary(
       core_, context, "PredictorService/ListPredictors",
-      [response] {
+      [this, response] {
         for (const PredictorEntry& entry : Predictors()) {
           response->add_kinds(entry.kind);
           v1::PredictorInfo* info = response->add_predictors();
@@ -35,7 +35,9 @@ grpc::ServerUnaryReactor* PredictorServiceImpl::ListPredictors(grpc::CallbackSer
           info->set_adapts_theta(entry.adapts_theta);
           info->set_robot_is_belief(entry.robot_is_belief);
           info->set_goal_driven(entry.goal_driven);
-          info->set_max_agents(kMaxAgents);  // every built-in kind takes the protocol's limits
+          // Every built-in kind takes scenes up to the protocol's limit (AToM as local games above
+          // kMaxAgents), and this server at most --max-agents.
+          info->set_max_agents(std::min(kMaxSceneAgents, core_.options.max_agents));
           info->set_max_horizon(kMaxHorizon);
         }
         return absl::OkStatus();

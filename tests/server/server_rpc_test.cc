@@ -301,7 +301,7 @@ TEST_F(ServerRpcTest, ListPredictorsDescribesEveryKindFromTheRegistry) {
     EXPECT_EQ(info.adapts_theta(), entry.adapts_theta);
     EXPECT_EQ(info.robot_is_belief(), entry.robot_is_belief);
     EXPECT_EQ(info.goal_driven(), entry.goal_driven);
-    EXPECT_EQ(info.max_agents(), static_cast<std::uint32_t>(kMaxAgents));
+    EXPECT_EQ(info.max_agents(), static_cast<std::uint32_t>(kMaxSceneAgents));
     EXPECT_EQ(info.max_horizon(), static_cast<std::uint32_t>(kMaxHorizon));
   }
   EXPECT_TRUE(r->predictors(0).has_theta());  // atom: θ̂ filtered online, the robot as believed

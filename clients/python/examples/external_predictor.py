@@ -50,7 +50,7 @@ pb = _proto.predictor_pb2
 scenario_pb2 = _proto.scenario_pb2
 
 KIND = "kalman_cv"
-MAX_AGENTS = 16     # the protocol's limits (predictor.proto)
+MAX_AGENTS = 64     # the protocol's limits (predictor.proto)
 MAX_HORIZON = 200
 MAX_CORNERS = 256
 MAX_LABEL_BYTES = 128

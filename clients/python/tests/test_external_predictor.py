@@ -143,7 +143,7 @@ def test_list_predictors_describes_the_kind(external):
     assert list(listed.kinds) == [KIND]
     info = listed.predictors[0]
     assert (info.kind, info.has_theta, info.robot_is_belief, info.goal_driven) == (KIND, False, False, False)
-    assert (info.max_agents, info.max_horizon) == (16, 200)
+    assert (info.max_agents, info.max_horizon) == (64, 200)
 
 
 def test_the_kalman_filter_extrapolates_a_steady_walker_and_smooths_a_noisy_velocity(external):

@@ -6,12 +6,12 @@ checks talk gRPC directly (the generated stubs, no atom_gym client), so they tes
 they hold an endpoint to, from the proto's comments:
 
   ListPredictors   kinds: non-empty, distinct; the kind under test among them; `predictors`
-                   empty or one PredictorInfo per kind in the same order, limits within 0..16
+                   empty or one PredictorInfo per kind in the same order, limits within 0..64
                    agents and 0..200 steps.
   CreateSession    a valid scene (a robot and a human, a wall, a polygon) is accepted: a fresh
                    non-empty session id, the kind, agent count and horizon echoed, theta_size =
                    2 per agent for a kind with θ, 0 otherwise. INVALID_ARGUMENT for an unknown
-                   kind and for each malformed scene: no agents, more than 16, no human, an
+                   kind and for each malformed scene: no agents, more than max_agents, no human, an
                    unspecified agent kind, a non-finite goal or radius, a negative radius, dt <= 0
                    or not finite, horizon 0 or above 200, a polygon of two vertices.
   Observe          one trajectory per agent in scene order (agent index, kind), horizon + 1
@@ -43,7 +43,7 @@ scenario_pb2 = _proto.scenario_pb2
 
 ROBOT = scenario_pb2.AGENT_KIND_ROBOT
 HUMAN = scenario_pb2.AGENT_KIND_HUMAN
-PROTOCOL_MAX_AGENTS = 16
+PROTOCOL_MAX_AGENTS = 64
 PROTOCOL_MAX_HORIZON = 200
 DT = 0.4
 HORIZON = 8
