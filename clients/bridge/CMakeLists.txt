@@ -11,7 +11,7 @@ add_library(atom_bridge_lib
 )
 target_include_directories(atom_bridge_lib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(atom_bridge_lib
-  PUBLIC atom atom_client atom_dataset absl::status absl::statusor absl::time
+  PUBLIC atom_api atom_client atom_pedestrian_data absl::status absl::statusor absl::time
   PRIVATE atom_warnings nlohmann_json::nlohmann_json absl::strings absl::str_format)
 
 add_executable(atom-bridge main.cc)
