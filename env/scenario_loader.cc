@@ -205,13 +205,26 @@ class Converter {
 
   ScenarioSpec Convert(const pb::Scenario& p) {
     ScenarioSpec s;
-    s.name = p.name();
-    s.description = p.description();
-    s.dt = p.dt();
-    s.physics_substeps = static_cast<int>(std::min<uint32_t>(p.physics_substeps(), 1u << 30));
-    s.bounds.min = ToVec2(p.bounds().min());
-    s.bounds.max = ToVec2(p.bounds().max());
-    s.bounds.solid = p.bounds().solid();
+    ConvertWorld(p, &s);
+    if (!ConvertWalls(p, &s) || !ConvertAgents(p, &s) || !ConvertRounds(p, &s)) return s;
+    ConvertRules(p, &s);
+    s.planner = Planner(p.planner());
+    return s;
+  }
+
+  // Name, time step, physics and bounds.
+  void ConvertWorld(const pb::Scenario& p, ScenarioSpec* s) {
+    s->name = p.name();
+    s->description = p.description();
+    s->dt = p.dt();
+    s->physics_substeps = static_cast<int>(std::min<uint32_t>(p.physics_substeps(), 1u << 30));
+    s->bounds.min = ToVec2(p.bounds().min());
+    s->bounds.max = ToVec2(p.bounds().max());
+    s->bounds.solid = p.bounds().solid();
+  }
+
+  // False at the first wall that fails.
+  bool ConvertWalls(const pb::Scenario& p, ScenarioSpec* s) {
     for (int w = 0; w < p.walls_size(); ++w) {
       const pb::Wall& wall = p.walls(w);
       const std::string f = absl::StrCat("walls[", w, "]");
@@ -241,9 +254,14 @@ class Converter {
           out.shape = Segment{};
           break;
       }
-      if (error) return s;
-      s.walls.push_back(std::move(out));
+      if (error) return false;
+      s->walls.push_back(std::move(out));
     }
+    return true;
+  }
+
+  // False at the first agent that fails.
+  bool ConvertAgents(const pb::Scenario& p, ScenarioSpec* s) {
     for (int i = 0; i < p.agents_size(); ++i) {
       const pb::Agent& a = p.agents(i);
       const std::string f = absl::StrCat("agents[", i, "]");
@@ -270,9 +288,15 @@ class Converter {
       out.initial_velocity = ToVec2(a.initial_velocity());
       if (a.has_belief_prior())
         out.belief_prior = BeliefPrior{a.belief_prior().v_max(), a.belief_prior().preferred_distance()};
-      if (error) return s;
-      s.agents.push_back(std::move(out));
+      if (error) return false;
+      s->agents.push_back(std::move(out));
     }
+    return true;
+  }
+
+  // Each round's entries resolved to their agents, merged over the agents' defaults; false at
+  // the first entry that fails.
+  bool ConvertRounds(const pb::Scenario& p, ScenarioSpec* s) {
     for (int r = 0; r < p.rounds_size(); ++r) {
       const pb::Round& round = p.rounds(r);
       const std::string f = absl::StrCat("rounds[", r, "]");
@@ -299,7 +323,7 @@ class Converter {
         } else {
           entry_of[agent] = k;
         }
-        if (error) return s;
+        if (error) return false;
       }
       for (int i = 0; i < p.agents_size(); ++i) {
         if (p.agents(i).kind() != pb::AGENT_KIND_HUMAN) continue;
@@ -311,7 +335,7 @@ class Converter {
             k >= 0 ? absl::StrCat(f, ".humans[", k, "]") : absl::StrCat("agents[", i, "].default_behavior");
         std::optional<BehaviorModel> model = Model(merged, hf);
         if (!model) Fail(hf, "no behaviour model (set scripted_path, doorway or social_force)");
-        if (error) return s;
+        if (error) return false;
         HumanBehaviorSpec h;
         h.agent = i;
         h.model = std::move(*model);
@@ -319,20 +343,23 @@ class Converter {
         h.source_index = k;
         out.humans.push_back(std::move(h));
       }
-      s.rounds.push_back(std::move(out));
+      s->rounds.push_back(std::move(out));
     }
-    s.end_when_scripts_done = p.has_end_when_scripts_done() ? p.end_when_scripts_done() : true;
-    if (p.has_goal_tolerance()) s.goal_tolerance = p.goal_tolerance();
-    if (p.has_collision_distance()) s.collision_distance = p.collision_distance();
-    s.collision_terminates = p.collision_terminates();
-    if (p.reward().has_progress()) s.reward.progress = p.reward().progress();
-    if (p.reward().has_time()) s.reward.time = p.reward().time();
-    if (p.reward().has_collision()) s.reward.collision = p.reward().collision();
-    if (p.reward().has_goal()) s.reward.goal = p.reward().goal();
-    s.robot_safety.human_stop_distance = p.robot_safety().human_stop_distance();
-    for (const pb::Box& b : p.robot_safety().keep_out()) s.robot_safety.keep_out.push_back(ToBox(b));
-    s.planner = Planner(p.planner());
-    return s;
+    return true;
+  }
+
+  // Episode ends, rewards and the robot's safety layer.
+  void ConvertRules(const pb::Scenario& p, ScenarioSpec* s) {
+    s->end_when_scripts_done = p.has_end_when_scripts_done() ? p.end_when_scripts_done() : true;
+    if (p.has_goal_tolerance()) s->goal_tolerance = p.goal_tolerance();
+    if (p.has_collision_distance()) s->collision_distance = p.collision_distance();
+    s->collision_terminates = p.collision_terminates();
+    if (p.reward().has_progress()) s->reward.progress = p.reward().progress();
+    if (p.reward().has_time()) s->reward.time = p.reward().time();
+    if (p.reward().has_collision()) s->reward.collision = p.reward().collision();
+    if (p.reward().has_goal()) s->reward.goal = p.reward().goal();
+    s->robot_safety.human_stop_distance = p.robot_safety().human_stop_distance();
+    for (const pb::Box& b : p.robot_safety().keep_out()) s->robot_safety.keep_out.push_back(ToBox(b));
   }
 
   // The library defaults with the preset's fields applied, each checked at its field.
