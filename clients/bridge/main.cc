@@ -4,6 +4,7 @@
 //   atom-bridge [--input PATH|-] [--format auto|sgan|csv|jsonl] [--out FILE]
 //               [--server HOST:PORT] [--predictor KIND] [--robot ID]
 //               [--humans ID,ID,...] [--goal ID:X,Y ...] [--oracle-goals] [--horizon H] [--dt S]
+//               [--local-games K]
 //               [--radius M] [--realtime] [--max-steps N] [--timeout S]
 //               [--auth-token-file FILE] [--tls] [--tls-ca PEM] [--tls-server-name NAME]
 //
@@ -63,7 +64,7 @@ constexpr char kFooter[] = R"(Agents: a predictor session has a fixed agent set.
 --robot; a frame missing one of them gives a "skipped" line, other people are ignored. Without
 --humans it is every agent of the frame; when that set changes (people come and go) a new
 session is opened, and the predictor's state (AToM's theta estimate) restarts. Frames with no
-human or more than 16 agents are skipped. Velocities: the source's vx,vy, else the backward
+human or more than 16 agents (64 with --local-games) are skipped. Velocities: the source's vx,vy, else the backward
 difference to the previous frame, else 0. Goals: --goal, else --oracle-goals, else 10 m ahead
 along the velocity.
 
@@ -91,6 +92,7 @@ struct Args {
   std::vector<std::string> goals;
   bool oracle_goals = false;
   int horizon = 12;
+  int local_games = 0;
   std::optional<double> dt;
   double radius = 0.25;
   bool realtime = false;
@@ -237,6 +239,12 @@ std::optional<int> ParseCommandLine(int argc, char** argv, Args* args) {
   app.add_option("--horizon", args->horizon, "predicted steps")
       ->capture_default_str()
       ->check(CLI::Range(1, kMaxHorizon));
+  app.add_option("--local-games", args->local_games,
+                 "K > 0: frames of up to 64 agents, AToM (atom, game_static) playing those of more than K + 1 as "
+                 "local interaction games, each agent's game with its K nearest neighbours; 0: at most 16 agents "
+                 "a frame, AToM's joint game")
+      ->capture_default_str()
+      ->check(CLI::Range(0, kMaxSceneAgents - 1));
   app.add_option("--dt", args->dt,
                  "seconds between frames = per predicted step (default: 0.4 for sgan, whose frame ids are 10 per "
                  "step; the median frame step of a csv file; required for jsonl)")
@@ -284,10 +292,13 @@ std::optional<int> CheckFlags(const Args& args, Setup* setup) {
       return BadFlag(absl::StrCat("--humans: id ", args.humans[i], " is the --robot"));
     }
   }
-  if (static_cast<int>(args.humans.size()) + (args.robot.has_value() ? 1 : 0) > kMaxAgents) {
+  const int max_agents = args.local_games > 0 ? kMaxSceneAgents : kMaxAgents;
+  if (static_cast<int>(args.humans.size()) + (args.robot.has_value() ? 1 : 0) > max_agents) {
     return BadFlag(absl::StrCat("--humans/--robot: ", args.humans.size() + (args.robot.has_value() ? 1 : 0),
-                                " agents, more than the predictor's limit of ", kMaxAgents));
+                                " agents, more than the predictor's limit of ", max_agents,
+                                args.local_games > 0 ? "" : " (64 with --local-games)"));
   }
+  setup->selection.max_agents = max_agents;
   setup->format = *format;
   setup->selection.humans = args.humans;
   setup->selection.robot = args.robot;
@@ -316,6 +327,7 @@ std::optional<int> CheckFlags(const Args& args, Setup* setup) {
 std::optional<int> ConfigureSession(const Args& args, SessionSpec* session) {
   session->kind = args.predictor;
   session->horizon = args.horizon;
+  session->config.atom.local_game_neighbours = args.local_games;
   session->radius = args.radius;
   session->client.address = args.server;
   session->client.timeout = absl::Seconds(args.timeout_s);

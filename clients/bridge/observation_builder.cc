@@ -16,7 +16,7 @@ ObservationBuilder::ObservationBuilder(SelectionSpec spec) : spec_(std::move(spe
     if (spec_.robot.has_value()) fixed_ids_.push_back(*spec_.robot);
     std::sort(fixed_ids_.begin(), fixed_ids_.end());
   }
-  selected_.reserve(kMaxAgents);
+  selected_.reserve(spec_.max_agents);
 }
 
 Vec2 ObservationBuilder::Velocity(const TrackedAgent& agent, double time) const {
@@ -66,9 +66,10 @@ void ObservationBuilder::Build(const SourceFrame& frame, BuiltObservation* out) 
                                       [this](const TrackedAgent* a) { return a->id != spec_.robot; });
     if (humans == 0) {
       out->skip_reason = "no human in this frame";
-    } else if (static_cast<int>(selected_.size()) > kMaxAgents) {
+    } else if (static_cast<int>(selected_.size()) > spec_.max_agents) {
       out->skip_reason = absl::StrCat(selected_.size(), " agents in this frame, more than the predictor's limit of ",
-                                      kMaxAgents, " (choose at most ", kMaxAgents, " with --humans)");
+                                      spec_.max_agents, " (choose at most ", spec_.max_agents, " with --humans",
+                                      spec_.max_agents < kMaxSceneAgents ? ", or use --local-games" : "", ")");
     }
   }
   if (out->skip_reason.empty()) {

@@ -7,8 +7,8 @@
 //  - without --humans: every agent of the frame (the --robot id, if present, as the robot).
 //    People come and go, so whenever the set differs from the open session's, the bridge opens
 //    a new session for the new set (bridge.h) — the predictor's state, AToM's θ̂, restarts.
-//  Agents are ordered by ascending id. A frame with no human, or with more than kMaxAgents (16)
-//  agents, is skipped too.
+//  Agents are ordered by ascending id. A frame with no human, or with more than max_agents
+//  agents (the joint game's 16; 64 with AToM's local games, --local-games), is skipped too.
 //
 // Velocity of agent i at frame t: the source's (vx, vy) when it has them; else the backward
 // difference (p_t − p_prev) / (t − t_prev) if the agent was in the previous frame of the source
@@ -37,6 +37,7 @@ struct SelectionSpec {
   std::map<std::int64_t, Vec2> goals;  // --goal, merged over --oracle-goals
   double heading_distance = 10.0;      // m
   double standing_speed = 0.1;         // m/s
+  int max_agents = kMaxAgents;         // most agents of a frame's observation
 };
 
 struct BuiltObservation {

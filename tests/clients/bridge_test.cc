@@ -441,6 +441,52 @@ TEST_F(BridgeTest, AKindTheServerDoesNotOfferExitsWithTwoNamingTheServersKinds) 
   EXPECT_TRUE(server->log.Events("session_created").empty()) << "no session for a kind the server lacks";
 }
 
+// A frame of 20 people (a tracker's positions and velocities): above the joint game's 16 it is
+// skipped, naming --local-games; with --local-games 2 every person gets an AToM prediction from
+// a local game, θ̂ included.
+TEST_F(BridgeTest, ACrowdOfTwentyNeedsLocalGamesAndThenEveryoneIsPredicted) {
+  auto server = testing::TestServer::Start();
+  ASSERT_NE(server, nullptr);
+  std::vector<std::string> frames;
+  for (int t = 0; t < 3; ++t) {
+    std::string agents;
+    for (int i = 0; i < 20; ++i) {
+      // Two files of ten walking towards each other along x, 1 m apart in y.
+      const double dir = i < 10 ? 1.0 : -1.0, x = (i < 10 ? -5.0 : 5.0) + dir * 0.4 * t, y = (i % 10) * 1.0;
+      absl::StrAppend(&agents, i > 0 ? "," : "", R"({"id":)", i + 1, R"(,"x":)", x, R"(,"y":)", y, R"(,"vx":)", dir,
+                      R"(,"vy":0})");
+    }
+    frames.push_back(absl::StrCat(R"({"t":)", 0.4 * t, R"(,"agents":[)", agents, "]}"));
+  }
+  const std::vector<std::string> base = {
+      "--server", server->server->address(), "--predictor", "atom", "--dt", "0.4", "--horizon", "4"};
+  const BridgeRun joint = RunBridge(base, frames);
+  ASSERT_EQ(joint.exit_code, 0) << Stderr();
+  ASSERT_EQ(joint.lines.size(), 3u);
+  for (const json& line : joint.lines) {
+    ASSERT_TRUE(line.contains("skipped")) << line;
+    EXPECT_TRUE(absl::StrContains(line["skipped"].get<std::string>(), "--local-games")) << line;
+  }
+  std::vector<std::string> local = base;
+  local.insert(local.end(), {"--local-games", "2"});
+  const BridgeRun run = RunBridge(local, frames);
+  ASSERT_EQ(run.exit_code, 0) << Stderr();
+  ASSERT_EQ(run.lines.size(), 3u) << Stderr();
+  for (const json& line : run.lines) {
+    ASSERT_FALSE(line.contains("skipped")) << line;
+    ASSERT_EQ(line["agents"].size(), 20u);
+    for (const json& agent : line["agents"]) {
+      ASSERT_EQ(agent["trajectory"].size(), 4u) << agent;  // the 4 predicted steps
+      for (const json& knot : agent["trajectory"]) EXPECT_TRUE(Finite(knot[0]) && Finite(knot[1])) << agent;
+      ASSERT_EQ(agent["theta"].size(), 2u) << agent;
+    }
+  }
+  // Person 1 walks +x at 1 m/s: its prediction moves on +x.
+  const json& first = run.lines[2]["agents"][0];
+  EXPECT_NEAR(first["vx"].get<double>(), 1.0, 1e-9) << first;
+  EXPECT_GT(first["trajectory"][3][0].get<double>(), first["x"].get<double>() + 0.5) << first;
+}
+
 TEST_F(BridgeTest, BadFlagsExitWithTwoAndSayWhatIsWrong) {
   std::ofstream(dir_ / "slice.txt") << "0\t1\t0.0\t0.0\n10\t1\t0.5\t0.0\n";
   const std::string slice = (dir_ / "slice.txt").string();
@@ -457,6 +503,8 @@ TEST_F(BridgeTest, BadFlagsExitWithTwoAndSayWhatIsWrong) {
       {{"--input", slice, "--goal", "3:1"}, "--goal"},
       {{"--input", slice, "--dt", "-1"}, "--dt"},
       {{"--input", slice, "--horizon", "0"}, "--horizon"},
+      {{"--input", slice, "--local-games", "-1"}, "--local-games"},
+      {{"--input", slice, "--local-games", "64"}, "--local-games"},
       {{"--input", slice, "--format", "xml"}, "--format"},
       {{"--input", "/nonexistent/eth.txt"}, "/nonexistent/eth.txt"},
       {{"--dt", "0.4", "--oracle-goals"}, "--oracle-goals"},
