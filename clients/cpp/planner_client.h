@@ -1,7 +1,7 @@
 // PlannerService clients.
 //
 //  PlannerClient  one Plan call: a PlanningProblem and either explicit SamplingMpcParams or a
-//                 paper preset name → atom::Plan (bit-identical to SamplingMpcPlanner::PlanStep
+//                 scenario preset name → atom::Plan (bit-identical to SamplingMpcPlanner::PlanStep
 //                 in-process with the same parameters).
 //  RemotePlanner  atom::Planner over PlannerService with fixed parameters, so code written
 //                 against atom::Planner plans remotely unchanged.
@@ -20,8 +20,9 @@
 
 namespace atom::client {
 
-// Which parameters the server plans with: `preset` ("" = library defaults, or "exchange",
-// "corridor", "doorway"), with `params` (if set) replacing them entirely.
+// Which parameters the server plans with: `preset` ("" = library defaults, or the name of one
+// of the server's built-in scenarios, ListScenarios: its file's planner preset), with `params`
+// (if set) replacing them entirely.
 struct PlannerChoice {
   std::string preset = "";
   std::optional<SamplingMpcParams> params;
