@@ -76,15 +76,15 @@ const Eigen::MatrixXd& AtomPredictor::theta_covariance() const {
 }
 
 absl::Status AtomPredictor::Initialize() {
-  if (UsesLocalGames(scene_, params_)) {
-    for (int i = 0; i < scene_.num_agents(); ++i) {
-      const BehaviourParams b = PriorTheta(scene_, params_, i);
-      if (b.v_max < params_.theta_min.v_max || b.v_max > params_.theta_max.v_max ||
-          b.preferred_distance < params_.theta_min.preferred_distance ||
-          b.preferred_distance > params_.theta_max.preferred_distance) {
-        return absl::InvalidArgumentError("atom params: the prior θ lies outside [theta_min, theta_max]");
-      }
+  for (int i = 0; i < scene_.num_agents(); ++i) {
+    const BehaviourParams b = PriorTheta(scene_, params_, i);
+    if (b.v_max < params_.theta_min.v_max || b.v_max > params_.theta_max.v_max ||
+        b.preferred_distance < params_.theta_min.preferred_distance ||
+        b.preferred_distance > params_.theta_max.preferred_distance) {
+      return absl::InvalidArgumentError("atom params: the prior θ lies outside [theta_min, theta_max]");
     }
+  }
+  if (UsesLocalGames(scene_, params_)) {
     absl::StatusOr<std::unique_ptr<LocalGames>> local = LocalGames::Create(scene_, params_);
     if (!local.ok()) return local.status();
     local_ = *std::move(local);
@@ -122,9 +122,6 @@ absl::Status AtomPredictor::Initialize() {
     upper.segment<2>(2 * i) << params_.theta_max.v_max, params_.theta_max.preferred_distance;
     p0.segment<2>(2 * i) << params_.prior_sd.v_max, params_.prior_sd.preferred_distance;
     q.segment<2>(2 * i) << params_.process_sd.v_max, params_.process_sd.preferred_distance;
-  }
-  if ((prior.array() < lower.array()).any() || (prior.array() > upper.array()).any()) {
-    return absl::InvalidArgumentError("atom params: the prior θ lies outside [theta_min, theta_max]");
   }
   P0_ = p0.array().square().matrix().asDiagonal();
   Q_ = q.array().square().matrix().asDiagonal();
