@@ -43,7 +43,7 @@ include(CMakePackageConfigHelpers)
 set(ATOM_INSTALL_INCLUDEDIR ${CMAKE_INSTALL_INCLUDEDIR}/atom_gym)
 set(ATOM_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/AtomGym)
 set(ATOM_EXPORTED_LIBRARIES
-  atom_api atom_env_api atom atom_env atom_render atom_scenario_proto atom_messages_proto atom_services_proto
+  atom_api atom_env_api atom_algorithms atom_env atom_render atom_scenario_proto atom_messages_proto atom_services_proto
   atom_proto_convert atom_client atom_server)
 foreach(target IN LISTS ATOM_EXPORTED_LIBRARIES)
   target_include_directories(${target} INTERFACE $<INSTALL_INTERFACE:${ATOM_INSTALL_INCLUDEDIR}>)

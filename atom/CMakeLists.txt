@@ -16,9 +16,9 @@ target_link_libraries(atom_api
   PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings absl::str_format absl::span absl::function_ref
   PRIVATE $<BUILD_INTERFACE:atom_warnings>)
 
-# atom (AtomGym::algorithms): the predictors (AToM and its game solver, the static game, CV,
+# atom_algorithms (AtomGym::algorithms): the predictors (AToM and its game solver, the static game, CV,
 # SF), the UKF, the sampling MPC planner, navigation, metrics and the cost model.
-add_library(atom
+add_library(atom_algorithms
   metrics.cc
   dynamics.cc
   navigation.cc
@@ -36,13 +36,13 @@ add_library(atom
   planner.cc
   cost_model.cc
 )
-target_include_directories(atom PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
-target_link_libraries(atom
+target_include_directories(atom_algorithms PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
+target_link_libraries(atom_algorithms
   PUBLIC atom_api Eigen3::Eigen absl::status absl::statusor absl::strings absl::str_format absl::span
          absl::function_ref
   PRIVATE $<BUILD_INTERFACE:atom_warnings> Threads::Threads)
 
 set_target_properties(atom_api PROPERTIES EXPORT_NAME api)
-set_target_properties(atom PROPERTIES EXPORT_NAME algorithms)
+set_target_properties(atom_algorithms PROPERTIES EXPORT_NAME algorithms)
 add_library(AtomGym::api ALIAS atom_api)
-add_library(AtomGym::algorithms ALIAS atom)
+add_library(AtomGym::algorithms ALIAS atom_algorithms)

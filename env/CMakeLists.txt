@@ -51,7 +51,7 @@ add_library(atom_env
 )
 target_include_directories(atom_env PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(atom_env
-  PUBLIC atom_env_api atom atom_scenario_proto box2d::box2d absl::status absl::statusor absl::span
+  PUBLIC atom_env_api atom_algorithms atom_scenario_proto box2d::box2d absl::status absl::statusor absl::span
   PRIVATE $<BUILD_INTERFACE:atom_warnings> absl::strings absl::str_format)
 set_target_properties(atom_env_api PROPERTIES EXPORT_NAME env_api)
 set_target_properties(atom_env PROPERTIES EXPORT_NAME env)

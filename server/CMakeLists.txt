@@ -18,7 +18,7 @@ add_library(atom_server
 )
 target_include_directories(atom_server PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(atom_server
-  PUBLIC atom atom_env atom_render atom_proto_convert atom_services_proto gRPC::grpc++ absl::status absl::statusor
+  PUBLIC atom_algorithms atom_env atom_render atom_proto_convert atom_services_proto gRPC::grpc++ absl::status absl::statusor
          absl::time
   PRIVATE $<BUILD_INTERFACE:atom_warnings> gRPC::grpc++_reflection nlohmann_json::nlohmann_json absl::strings
           absl::str_format absl::cleanup)

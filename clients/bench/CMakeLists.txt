@@ -11,7 +11,7 @@ add_library(atom_bench_lib
 )
 target_include_directories(atom_bench_lib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(atom_bench_lib
-  PUBLIC atom atom_env atom_dataset absl::status absl::statusor nlohmann_json::nlohmann_json
+  PUBLIC atom_algorithms atom_env atom_dataset absl::status absl::statusor nlohmann_json::nlohmann_json
   PRIVATE atom_warnings absl::strings absl::str_format Threads::Threads)
 
 # --server (atomd's services through clients/cpp) and --render (Cairo frames).

@@ -11,5 +11,5 @@ target_link_libraries(atom_pedestrian_data
 add_library(atom_dataset dataset_eval.cc)
 target_include_directories(atom_dataset PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(atom_dataset
-  PUBLIC atom atom_pedestrian_data absl::status absl::statusor absl::strings absl::span
+  PUBLIC atom_algorithms atom_pedestrian_data absl::status absl::statusor absl::strings absl::span
   PRIVATE atom_warnings absl::str_format Threads::Threads)
