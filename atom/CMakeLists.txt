@@ -10,6 +10,7 @@ add_library(atom_api
   geometry.cc
   predictor.cc
   planner_api.cc
+  solve_status.cc
 )
 target_include_directories(atom_api PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(atom_api

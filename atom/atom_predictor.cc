@@ -282,7 +282,7 @@ absl::StatusOr<Prediction> AtomPredictor::ObserveInterruptible(const JointObserv
   }
   prediction.theta_mean = filter_->mean();
   prediction.theta_cov = filter_->covariance();
-  prediction.solver.status = std::string(SolveStatusName(s.status));
+  prediction.solver.status = s.status;
   prediction.solver.iterations = s.iterations;
   prediction.solver.residual = s.residual;
   prediction.solver.step_norm = s.step_norm;

@@ -36,22 +36,6 @@ double Seconds(Clock::time_point since) { return std::chrono::duration<double>(C
 
 std::string_view NashKindName(NashKind kind) { return kind == NashKind::kFeedback ? "feedback" : "open_loop"; }
 
-std::string_view SolveStatusName(SolveStatus status) {
-  switch (status) {
-    case SolveStatus::kConverged:
-      return "converged";
-    case SolveStatus::kMaxIterations:
-      return "max_iterations";
-    case SolveStatus::kMaxTime:
-      return "max_time";
-    case SolveStatus::kNumericalFailure:
-      return "numerical_failure";
-    case SolveStatus::kCancelled:
-      return "cancelled";
-  }
-  return "unknown";
-}
-
 absl::StatusOr<std::unique_ptr<IlqGameSolver>> IlqGameSolver::Create(GameSpec spec, IlqSolverParams params) {
   if (absl::Status s = ValidateGameSpec(spec); !s.ok()) return s;
   if (params.max_iterations < 1) return absl::InvalidArgumentError("solver.max_iterations must be >= 1");

@@ -65,20 +65,12 @@
 #include "atom/game_costs.h"
 #include "atom/interrupt.h"
 #include "atom/lq_game.h"
+#include "atom/solve_status.h"
 
 namespace atom {
 
 enum class NashKind : std::uint8_t { kFeedback = 0, kOpenLoop = 1 };
 std::string_view NashKindName(NashKind kind);
-
-enum class SolveStatus : std::uint8_t {
-  kConverged = 0,
-  kMaxIterations = 1,
-  kMaxTime = 2,
-  kNumericalFailure = 3,
-  kCancelled = 4,  // an Interrupt's cancellation (not its deadline: that is kMaxTime)
-};
-std::string_view SolveStatusName(SolveStatus status);
 
 struct IlqSolverParams {
   NashKind nash = NashKind::kOpenLoop;  // the paper's; kFeedback is the authors' code

@@ -363,7 +363,7 @@ absl::StatusOr<Prediction> LocalGames::Observe(const JointObservation& obs, cons
     cut += e.status == SolveStatus::kMaxTime && interrupt.reason() == StopReason::kDeadline;
     if (Severity(e.status) > worst) {
       worst = Severity(e.status);
-      prediction.solver.status = std::string(SolveStatusName(e.status));
+      prediction.solver.status = e.status;
     }
     prediction.solver.iterations = std::max(prediction.solver.iterations, e.iterations);
     prediction.solver.residual = std::max(prediction.solver.residual, e.residual);

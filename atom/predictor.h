@@ -9,6 +9,7 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -18,6 +19,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "atom/interrupt.h"
+#include "atom/solve_status.h"
 #include "atom/types.h"
 
 namespace atom {
@@ -44,8 +46,7 @@ struct JointObservation {
 
 // Summary of the game solve behind a prediction (empty for predictors without one).
 struct SolverSummary {
-  std::string status;  // "converged", "max_iterations", "max_time" (a time budget or the deadline),
-                       // "numerical_failure"; "" if none
+  std::optional<SolveStatus> status;  // nullopt if no solve (CV, SF)
   int iterations = 0;
   double residual = 0.0;             // first-order (Nash stationarity) residual at the returned solution
   double step_norm = 0.0;            // the last LQ step's largest state change: the distance to the fixed point

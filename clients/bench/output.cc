@@ -74,8 +74,8 @@ std::string EpisodeJsonLines(const RunLabels& labels, const env::EnvSpec& spec, 
         prediction["theta_sd"] = nlohmann::json::array();
         for (int j = 0; j < p.theta_cov.rows(); ++j) prediction["theta_sd"].push_back(std::sqrt(p.theta_cov(j, j)));
       }
-      if (!p.solver.status.empty()) {
-        prediction["solver"] = {{"status", p.solver.status},
+      if (p.solver.status) {
+        prediction["solver"] = {{"status", SolveStatusName(*p.solver.status)},
                                 {"iterations", p.solver.iterations},
                                 {"residual", p.solver.residual},
                                 {"step_norm", p.solver.step_norm},

@@ -58,10 +58,10 @@ void OutputWriter::Prediction(std::int64_t step, int session, const std::vector<
     }
     j["theta_cov"] = std::move(cov);
   }
-  if (prediction.solver.status.empty()) {
+  if (!prediction.solver.status) {
     j["solver"] = nullptr;
   } else {
-    j["solver"] = {{"status", prediction.solver.status},
+    j["solver"] = {{"status", SolveStatusName(*prediction.solver.status)},
                    {"iterations", prediction.solver.iterations},
                    {"residual", prediction.solver.residual},
                    {"message", prediction.solver.message}};

@@ -1,6 +1,8 @@
 // PredictorService conversions: predictor configurations, joint observations, predictions.
 #include <algorithm>
 #include <cstdint>
+#include <optional>
+#include <string>
 
 #include "proto/convert/convert.h"
 
@@ -8,6 +10,40 @@ namespace atom::convert {
 namespace {
 
 std::uint32_t Count(int n) { return static_cast<std::uint32_t>(std::max(0, n)); }
+
+v1::SolveStatus SolveStatusToProto(SolveStatus status) {
+  switch (status) {
+    case SolveStatus::kConverged:
+      return v1::SOLVE_STATUS_CONVERGED;
+    case SolveStatus::kMaxIterations:
+      return v1::SOLVE_STATUS_MAX_ITERATIONS;
+    case SolveStatus::kMaxTime:
+      return v1::SOLVE_STATUS_MAX_TIME;
+    case SolveStatus::kNumericalFailure:
+      return v1::SOLVE_STATUS_NUMERICAL_FAILURE;
+    case SolveStatus::kCancelled:
+      return v1::SOLVE_STATUS_CANCELLED;
+  }
+  return v1::SOLVE_STATUS_UNSPECIFIED;
+}
+
+// The enum when set, else the name (a server from before solve_status sends only the name).
+std::optional<SolveStatus> SolveStatusFromProto(const v1::SolverSummary& summary) {
+  switch (summary.solve_status()) {
+    case v1::SOLVE_STATUS_CONVERGED:
+      return SolveStatus::kConverged;
+    case v1::SOLVE_STATUS_MAX_ITERATIONS:
+      return SolveStatus::kMaxIterations;
+    case v1::SOLVE_STATUS_MAX_TIME:
+      return SolveStatus::kMaxTime;
+    case v1::SOLVE_STATUS_NUMERICAL_FAILURE:
+      return SolveStatus::kNumericalFailure;
+    case v1::SOLVE_STATUS_CANCELLED:
+      return SolveStatus::kCancelled;
+    default:
+      return SolveStatusFromName(summary.status());
+  }
+}
 
 v1::Dynamics DynamicsToProto(DynamicsKind kind) {
   switch (kind) {
@@ -135,7 +171,10 @@ void PredictionToProto(const Prediction& prediction, const SceneSpec& scene, v1:
     for (Eigen::Index c = 0; c < prediction.theta_cov.cols(); ++c) proto->add_theta_cov(prediction.theta_cov(r, c));
   }
   v1::SolverSummary* s = proto->mutable_solver();
-  s->set_status(prediction.solver.status);
+  if (prediction.solver.status) {
+    s->set_status(std::string(SolveStatusName(*prediction.solver.status)));
+    s->set_solve_status(SolveStatusToProto(*prediction.solver.status));
+  }
   s->set_iterations(Count(prediction.solver.iterations));
   s->set_residual(prediction.solver.residual);
   s->set_unconverged_sigma_solves(Count(prediction.solver.unconverged_sigma_solves));
@@ -162,7 +201,7 @@ void PredictionFromProto(const v1::Prediction& proto, int step, Prediction* out)
       out->theta_cov(r, c) = r * l + c < proto.theta_cov_size() ? proto.theta_cov(r * l + c) : 0.0;
     }
   }
-  out->solver.status = proto.solver().status();
+  out->solver.status = SolveStatusFromProto(proto.solver());
   out->solver.iterations = static_cast<int>(proto.solver().iterations());
   out->solver.residual = proto.solver().residual();
   out->solver.unconverged_sigma_solves = static_cast<int>(proto.solver().unconverged_sigma_solves());

@@ -103,7 +103,7 @@ TEST(AtomPredictor, PredictionHasEveryAgentFromTheObservedPositionOn) {
   }
   EXPECT_EQ(p.theta_mean.size(), 4);
   EXPECT_EQ(p.theta_cov.rows(), 4);
-  EXPECT_EQ(p.solver.status, "converged");
+  EXPECT_EQ(p.solver.status, SolveStatus::kConverged);
   EXPECT_EQ(p.step, 0);
 }
 
@@ -264,7 +264,7 @@ TEST(AtomPredictor, DeadlineBoundsTheObserveOfSixteenAgentsOverHorizonTwoHundred
     EXPECT_LE(seconds, 2.5) << "observe " << t;
     EXPECT_GE(seconds, 2.0) << "observe " << t << ": the work is longer than the deadline";
     EXPECT_EQ(deadline.reason(), StopReason::kDeadline);
-    EXPECT_EQ(p->solver.status, "max_time");
+    EXPECT_EQ(p->solver.status, SolveStatus::kMaxTime);
     EXPECT_NE(p->solver.message.find(t == 0 ? "stopped the prediction solve" : "belief update skipped"),
               std::string::npos)
         << p->solver.message;

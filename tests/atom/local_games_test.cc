@@ -161,7 +161,7 @@ TEST(LocalGames, SixtyFourAgentCrowd) {
     const Prediction a = one->Observe({t * scene.dt, agents}).value();
     const Prediction b = two->Observe({t * scene.dt, agents}).value();
     ASSERT_EQ(a.trajectories.size(), static_cast<size_t>(n));
-    EXPECT_NE(a.solver.status, "numerical_failure") << a.solver.message;
+    EXPECT_NE(a.solver.status, SolveStatus::kNumericalFailure) << a.solver.message;
     for (int i = 0; i < n; ++i) {
       EXPECT_EQ(a.trajectories[i][0], agents[i].position);
       for (int k = 0; k <= scene.horizon; ++k) {

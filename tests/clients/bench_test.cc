@@ -57,9 +57,9 @@ TEST_P(ClosedLoop, EveryPredictorDrivesTheMpcThroughEveryRound) {
       for (const RoundResult& r : run.rounds) {
         for (const Prediction& p : r.record.predictions) {
           ++solves;
-          converged += p.solver.status == "converged";
-          if (p.solver.status != "converged") {
-            EXPECT_EQ(p.solver.status, "max_iterations");
+          converged += p.solver.status == SolveStatus::kConverged;
+          if (p.solver.status != SolveStatus::kConverged) {
+            EXPECT_EQ(p.solver.status, SolveStatus::kMaxIterations);
           }
         }
       }

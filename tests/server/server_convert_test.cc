@@ -13,6 +13,7 @@
 #include "atom/geometry.h"
 #include "clients/cpp/client_convert.h"
 #include "env/scenario_loader.h"
+#include "proto/convert/convert.h"
 #include "server/convert.h"
 
 namespace atom {
@@ -249,6 +250,38 @@ TEST(ServerConvertTest, StepInfoCarriesTheSubstepMinimumDistance) {
   client::StepInfoFromProto(
       proto, [](const std::string&) { return std::string_view(); }, &back);
   EXPECT_EQ(back.min_robot_distance, info.min_robot_distance);
+}
+
+// SolverSummary's status travels as the enum and its name; a message with only the name (a
+// server written before solve_status) still converts, and an unknown name means no solve.
+TEST(ServerConvertTest, SolveStatusTravelsAsEnumAndName) {
+  SceneSpec scene;
+  for (SolveStatus status : {SolveStatus::kConverged, SolveStatus::kMaxIterations, SolveStatus::kMaxTime,
+                             SolveStatus::kNumericalFailure, SolveStatus::kCancelled}) {
+    EXPECT_EQ(SolveStatusFromName(SolveStatusName(status)), status);
+    Prediction prediction;
+    prediction.solver.status = status;
+    v1::Prediction proto;
+    convert::PredictionToProto(prediction, scene, &proto);
+    EXPECT_NE(proto.solver().solve_status(), v1::SOLVE_STATUS_UNSPECIFIED);
+    EXPECT_EQ(proto.solver().status(), SolveStatusName(status));
+    Prediction back;
+    convert::PredictionFromProto(proto, 0, &back);
+    EXPECT_EQ(back.solver.status, status);
+    proto.mutable_solver()->clear_solve_status();
+    convert::PredictionFromProto(proto, 0, &back);
+    EXPECT_EQ(back.solver.status, status) << "from the name alone";
+  }
+  v1::Prediction none;
+  convert::PredictionToProto(Prediction(), scene, &none);
+  EXPECT_EQ(none.solver().solve_status(), v1::SOLVE_STATUS_UNSPECIFIED);
+  EXPECT_EQ(none.solver().status(), "");
+  none.mutable_solver()->set_status("fine");
+  Prediction back;
+  back.solver.status = SolveStatus::kConverged;
+  convert::PredictionFromProto(none, 0, &back);
+  EXPECT_EQ(back.solver.status, std::nullopt);
+  EXPECT_EQ(SolveStatusFromName(""), std::nullopt);
 }
 
 }  // namespace

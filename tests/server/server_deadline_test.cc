@@ -100,7 +100,7 @@ TEST(ServerDeadline, ObserveBudgetIsADeadlineWithAFlaggedPrediction) {
     std::printf("observe %d under a 2 s budget: %.2f s\n", t, seconds);
     EXPECT_GE(seconds, 2.0);
     EXPECT_LE(seconds, 2.0 + 0.6 * kIterationSlowdown) << "observe " << t << ": overran the 2 s budget";
-    EXPECT_EQ(p->solver.status, "max_time");
+    EXPECT_EQ(p->solver.status, SolveStatus::kMaxTime);
     EXPECT_TRUE(absl::StrContains(p->solver.message, "budget of 2 s (--max-observe-seconds) ran out"))
         << p->solver.message;
     EXPECT_EQ(p->step, t);

@@ -192,6 +192,11 @@ def check_prediction(target, created, request, response, horizon=HORIZON):
            f"theta_cov has {len(prediction.theta_cov)} values for theta_size {theta}")
     expect(all(math.isfinite(v) for v in list(prediction.theta_mean) + list(prediction.theta_cov)),
            "theta_mean or theta_cov holds a value that is not finite")
+    solver = prediction.solver
+    if solver.solve_status in pb.SolveStatus.values() and solver.solve_status != pb.SOLVE_STATUS_UNSPECIFIED:
+        name = pb.SolveStatus.Name(solver.solve_status).removeprefix("SOLVE_STATUS_").lower()
+        expect(solver.status in ("", name),
+               f"solver.status {solver.status!r} disagrees with solver.solve_status {name!r}")
     for name, value in (("prediction.wall_time_s", prediction.wall_time_s), ("server_time_s", response.server_time_s)):
         expect(math.isfinite(value) and value >= 0.0, f"{name} = {value}: expected a finite value >= 0")
 
