@@ -53,12 +53,6 @@
 
 namespace atom {
 
-// θ for one agent.
-struct BehaviourParams {
-  double v_max = 0.8;               // m/s
-  double preferred_distance = 2.0;  // m
-};
-
 struct AtomPredictorParams {
   DynamicsKind dynamics = DynamicsKind::kSingleIntegrator;
   GameCostParams costs;

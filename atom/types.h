@@ -22,6 +22,15 @@ enum class AgentKind : std::uint8_t { kRobot = 0, kHuman = 1 };
 
 std::string_view AgentKindName(AgentKind kind);
 
+// θ of one agent: what the game predictors estimate (AToM) or fix (game_static), and what a
+// scenario states as the humans' prior belief (predictor.proto / scenario.proto BehaviourParams).
+struct BehaviourParams {
+  double v_max = 0.8;               // speed limit, m/s
+  double preferred_distance = 2.0;  // preferred distance to every other agent, m
+
+  bool operator==(const BehaviourParams&) const = default;
+};
+
 // Kinematic state of one agent as observed: position and velocity in the world frame.
 struct AgentState {
   Vec2 position = Vec2::Zero();

@@ -314,7 +314,7 @@ std::optional<FieldError> FindScenarioError(const ScenarioSpec& spec) {
     }
     if (auto e = CheckPositive(f + ".radius", a.radius)) return e;
     if (a.belief_prior) {
-      const BeliefPrior& b = *a.belief_prior;
+      const BehaviourParams& b = *a.belief_prior;
       if (!(Finite(b.v_max) && b.v_max > 0.0)) {
         return Err(f + ".belief_prior.v_max", absl::StrFormat("%g must be a finite number > 0", b.v_max));
       }

@@ -47,14 +47,6 @@ struct BoundsSpec {
 
 inline constexpr double kDefaultRadius = 0.25;
 
-// A human's initial belief about an agent's behaviour (scenario.proto BeliefPrior).
-struct BeliefPrior {
-  double v_max = 0.0;               // m/s
-  double preferred_distance = 0.0;  // m
-
-  bool operator==(const BeliefPrior&) const = default;
-};
-
 inline constexpr double kBoundsSlabThickness = 1.0;  // m
 
 // Size limits of a scenario (besides atom::kMaxAgents agents). The loader checks them on the
@@ -74,7 +66,7 @@ struct AgentSpec {
   double radius = kDefaultRadius;
   double max_speed = 0.0;  // robot: the action's speed cap (> 0); humans: 0 = none
   Vec2 initial_velocity = Vec2::Zero();
-  std::optional<BeliefPrior> belief_prior;
+  std::optional<BehaviourParams> belief_prior;  // the humans' initial belief about this agent's θ
 };
 
 enum class DetourSide : std::uint8_t { kLeft, kRight };

@@ -287,7 +287,7 @@ class Converter {
       out.max_speed = a.max_speed();
       out.initial_velocity = ToVec2(a.initial_velocity());
       if (a.has_belief_prior())
-        out.belief_prior = BeliefPrior{a.belief_prior().v_max(), a.belief_prior().preferred_distance()};
+        out.belief_prior = BehaviourParams{a.belief_prior().v_max(), a.belief_prior().preferred_distance()};
       if (error) return false;
       s->agents.push_back(std::move(out));
     }

@@ -188,7 +188,7 @@ TEST(ServerConvertTest, EnvSpecRoundTripsRewardsTerminationBoundsAndPriors) {
     }
     ASSERT_EQ(proto.scene().agents_size(), scenario.num_agents());
     for (int i = 0; i < scenario.num_agents(); ++i) {
-      const std::optional<env::BeliefPrior>& prior = scenario.agents[i].belief_prior;
+      const std::optional<BehaviourParams>& prior = scenario.agents[i].belief_prior;
       const v1::SceneAgent& a = proto.scene().agents(i);
       ASSERT_EQ(a.has_belief_prior(), prior.has_value());
       if (!prior) continue;
@@ -282,6 +282,21 @@ TEST(ServerConvertTest, SolveStatusTravelsAsEnumAndName) {
   convert::PredictionFromProto(none, 0, &back);
   EXPECT_EQ(back.solver.status, std::nullopt);
   EXPECT_EQ(SolveStatusFromName(""), std::nullopt);
+}
+
+// The deprecated BeliefPrior and BehaviourParams, the type that replaced it in Agent.belief_prior
+// and AgentInfo.belief_prior, are wire-identical: bytes written with either parse as the other.
+TEST(ServerConvertTest, TheOldBeliefPriorBytesParseAsBehaviourParams) {
+  v1::BeliefPrior old_prior;
+  old_prior.set_v_max(1.25);
+  old_prior.set_preferred_distance(0.75);
+  v1::BehaviourParams theta;
+  ASSERT_TRUE(theta.ParseFromString(old_prior.SerializeAsString()));
+  EXPECT_EQ(theta.v_max(), 1.25);
+  EXPECT_EQ(theta.preferred_distance(), 0.75);
+  v1::BeliefPrior back;
+  ASSERT_TRUE(back.ParseFromString(theta.SerializeAsString()));
+  EXPECT_EQ(back.SerializeAsString(), old_prior.SerializeAsString());
 }
 
 }  // namespace
