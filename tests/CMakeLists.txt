@@ -115,3 +115,6 @@ endif()
 # Every C++ source is clang-formatted (.clang-format; ./run format rewrites them).
 add_test(NAME format_check COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/lint/format_check.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(format_check PROPERTIES LABELS lint)
+# The layers of the README's Layout section, on the #include lines.
+add_test(NAME layering_check COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/lint/layering_check.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(layering_check PROPERTIES LABELS lint)
