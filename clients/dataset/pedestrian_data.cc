@@ -307,14 +307,35 @@ absl::StatusOr<SceneWindows> LoadBenchmarkScene(const std::string& data_dir, con
   return out;
 }
 
-absl::StatusOr<std::vector<SceneWindows>> LoadEthUcyBenchmark(const std::string& data_dir, const WindowSpec& spec) {
+const std::vector<BenchmarkScene>& EthUcyTrainOnly() {
+  static const std::vector<BenchmarkScene> kScenes = {
+      {"zara3_trainonly", {"zara3_trainonly.txt"}, 0, 0},
+      {"uni_examples_trainonly", {"uni_examples_trainonly.txt"}, 0, 0},
+  };
+  return kScenes;
+}
+
+namespace {
+
+absl::StatusOr<std::vector<SceneWindows>> LoadScenes(const std::string& data_dir,
+                                                     const std::vector<BenchmarkScene>& list, const WindowSpec& spec) {
   std::vector<SceneWindows> scenes;
-  for (const BenchmarkScene& scene : EthUcyBenchmark()) {
+  for (const BenchmarkScene& scene : list) {
     absl::StatusOr<SceneWindows> windows = LoadBenchmarkScene(data_dir, scene, spec);
     if (!windows.ok()) return windows.status();
     scenes.push_back(*std::move(windows));
   }
   return scenes;
+}
+
+}  // namespace
+
+absl::StatusOr<std::vector<SceneWindows>> LoadEthUcyBenchmark(const std::string& data_dir, const WindowSpec& spec) {
+  return LoadScenes(data_dir, EthUcyBenchmark(), spec);
+}
+
+absl::StatusOr<std::vector<SceneWindows>> LoadEthUcyTrainOnly(const std::string& data_dir, const WindowSpec& spec) {
+  return LoadScenes(data_dir, EthUcyTrainOnly(), spec);
 }
 
 }  // namespace atom::dataset

@@ -157,4 +157,10 @@ absl::StatusOr<SceneWindows> LoadBenchmarkScene(const std::string& data_dir, con
 // The five scenes of EthUcyBenchmark(), in its order.
 absl::StatusOr<std::vector<SceneWindows>> LoadEthUcyBenchmark(const std::string& data_dir, const WindowSpec& spec = {});
 
+// The two recordings that are never a test set, for choosing parameters without touching one:
+// "zara3_trainonly" = zara3_trainonly.txt, "uni_examples_trainonly" = uni_examples_trainonly.txt
+// (no published sizes: expected_windows and expected_samples are 0).
+const std::vector<BenchmarkScene>& EthUcyTrainOnly();
+absl::StatusOr<std::vector<SceneWindows>> LoadEthUcyTrainOnly(const std::string& data_dir, const WindowSpec& spec = {});
+
 }  // namespace atom::dataset

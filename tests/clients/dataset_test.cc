@@ -101,6 +101,20 @@ TEST(EthUcyBenchmark, UnivIsCutPerFileThenPooled) {
   EXPECT_EQ((*all)[2].windows.back().source, EthUcyDir() + "/univ_students003.txt");
 }
 
+// The two train-only recordings load and cut like the test sets; they are never a test scene.
+TEST(EthUcyTrainOnly, LoadsBothRecordingsUnderTheirOwnNames) {
+  absl::StatusOr<std::vector<SceneWindows>> train = LoadEthUcyTrainOnly(EthUcyDir());
+  ASSERT_TRUE(train.ok()) << train.status();
+  ASSERT_EQ(train->size(), 2u);
+  EXPECT_EQ((*train)[0].name, "zara3_trainonly");
+  EXPECT_EQ((*train)[1].name, "uni_examples_trainonly");
+  for (const SceneWindows& s : *train) {
+    EXPECT_GT(s.windows.size(), 100u) << s.name;
+    EXPECT_EQ(s.windows.front().source, EthUcyDir() + "/" + s.name + ".txt");
+    for (const BenchmarkScene& test : EthUcyBenchmark()) EXPECT_NE(s.name, test.name);
+  }
+}
+
 // A person present in the first and last frame of a window but missing in between does not
 // count, and one more counted person is what keeps a window.
 TEST(CutWindows, RequiresPresenceInEveryFrameAndTwoPeople) {
