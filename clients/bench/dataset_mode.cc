@@ -23,6 +23,8 @@ PredictorConfig RealDataConfig(const DatasetPrior& prior) {
   config.atom.human_prior = {prior.v_max, prior.preferred_distance};
   config.atom.prior_sd = {0.5, 0.4};
   config.atom.local_game_neighbours = prior.local_game_neighbours;
+  if (prior.process_sd_vmax) config.atom.process_sd.v_max = *prior.process_sd_vmax;
+  if (prior.process_sd_distance) config.atom.process_sd.preferred_distance = *prior.process_sd_distance;
   config.sf.default_preferred_speed = 0.0;  // standing people keep standing
   return config;
 }
@@ -30,7 +32,7 @@ PredictorConfig RealDataConfig(const DatasetPrior& prior) {
 }  // namespace
 
 int RunDatasetMode(const std::string& data_dir, const std::string& predictors_arg, const std::string& goals_arg,
-                   int max_windows, int jobs, const DatasetPrior& prior, const std::string& out_dir,
+                   int max_windows, int jobs, const DatasetPrior& prior, bool train_scenes, const std::string& out_dir,
                    const std::vector<std::string>& command) {
   std::vector<std::string> predictors;
   for (absl::string_view p : absl::StrSplit(predictors_arg, ',', absl::SkipEmpty())) predictors.emplace_back(p);
@@ -80,6 +82,19 @@ int RunDatasetMode(const std::string& data_dir, const std::string& predictors_ar
             ? "ok"
             : "MISMATCH");
   }
+  std::vector<dataset::SceneWindows> train;
+  if (train_scenes) {
+    absl::StatusOr<std::vector<dataset::SceneWindows>> loaded = dataset::LoadEthUcyTrainOnly(data_dir);
+    if (!loaded.ok()) {
+      std::cerr << "atom-bench: " << loaded.status().message() << "\n";
+      return 2;
+    }
+    train = *std::move(loaded);
+    std::cout << "Train-only recordings (windows / person-samples; not in the mean rows):\n";
+    for (const dataset::SceneWindows& s : train) {
+      std::cout << absl::StrFormat("  %-22s %5d / %6d\n", s.name, s.windows.size(), s.num_samples());
+    }
+  }
   if (max_windows > 0)
     std::cout << "  evaluating " << max_windows << " evenly spaced windows per scene (--max-windows)\n";
   std::cout << "Goal `track_end` is an oracle (the person's last position in the file, where they leave the "
@@ -113,6 +128,15 @@ int RunDatasetMode(const std::string& data_dir, const std::string& predictors_ar
         return 1;
       }
       rows.insert(rows.end(), result->begin(), result->end());
+      if (train.empty()) continue;
+      result = dataset::EvaluateWindows(train, factory, options);
+      if (!result.ok()) {
+        std::cerr << "atom-bench: " << p << ": " << result.status().message() << "\n";
+        return 1;
+      }
+      for (const dataset::SceneMetrics& r : *result) {
+        if (r.scene != "mean") rows.push_back(r);
+      }
     }
   }
 

@@ -12,6 +12,7 @@
 // neighbours (the UKF's cost grows with the square of the agent count); CV and SF see up to 16 people.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -24,12 +25,18 @@ struct DatasetPrior {
   // --local-games K > 0: the game predictors see whole windows (up to 64 people) through local
   // games with K neighbours (AtomPredictorParams::local_game_neighbours) instead of sub-scenes.
   int local_game_neighbours = 0;
+  // AToM's UKF process noise per observation (AtomPredictorParams::process_sd): how fast θ̂ may
+  // follow a person whose pace or spacing changes within the observed steps. Unset: the
+  // library's defaults.
+  std::optional<double> process_sd_vmax;      // m/s
+  std::optional<double> process_sd_distance;  // m
 };
 
 // dataset_metrics.csv is written into out_dir by the rule of output_dir.h (mode "dataset";
-// `command` goes into the manifest).
+// `command` goes into the manifest). train_scenes: also the rows of EthUcyTrainOnly()'s
+// recordings, after each predictor's mean row and never part of it.
 int RunDatasetMode(const std::string& data_dir, const std::string& predictors, const std::string& goals,
-                   int max_windows, int jobs, const DatasetPrior& prior, const std::string& out_dir,
+                   int max_windows, int jobs, const DatasetPrior& prior, bool train_scenes, const std::string& out_dir,
                    const std::vector<std::string>& command);
 
 }  // namespace atom::bench

@@ -90,6 +90,7 @@ constexpr int kMaxRounds = 10000;  // the scenario's own count is checked by the
 constexpr int kMaxWindows = 1000000;
 constexpr double kMaxPriorSpeed = 20.0;     // m/s
 constexpr double kMaxPriorDistance = 20.0;  // m
+constexpr double kMaxProcessSd = 5.0;       // m/s or m, per observation
 
 // A CLI11 check of a real-valued flag: a finite number in [low, high] ((low, high] if
 // `low_open`). "nan", "inf" and numbers beyond double's range are refused — CLI::PositiveNumber
@@ -143,7 +144,10 @@ struct Args {
   std::string goals = "heading,track_end";
   int max_windows = 0;
   DatasetPrior prior;
-  int local_games = -1;  // --local-games; unset: kDefaultLocalGameNeighbours (closed loop), 0 (--dataset)
+  int local_games = -1;              // --local-games; unset: kDefaultLocalGameNeighbours (closed loop), 0 (--dataset)
+  double process_sd_vmax = 0.0;      // --process-sd-vmax, if given
+  double process_sd_distance = 0.0;  // --process-sd-distance, if given
+  bool train_scenes = false;
   std::string server;
   std::string auth_token_file;
   std::string tls_ca;
@@ -554,6 +558,17 @@ int Main(int argc, char** argv) {
   app.add_option("--prior-distance", args.prior.preferred_distance, "--dataset: AToM prior preferred distance (m)")
       ->check(FiniteIn(0.0, atom::bench::kMaxPriorDistance, /*low_open=*/false))
       ->capture_default_str();
+  app.add_option("--process-sd-vmax", args.process_sd_vmax,
+                 absl::StrCat("--dataset: AToM's UKF process noise on v_max per observation (m/s; default ",
+                              atom::AtomPredictorParams().process_sd.v_max, ")"))
+      ->check(FiniteIn(0.0, atom::bench::kMaxProcessSd, /*low_open=*/false));
+  app.add_option("--process-sd-distance", args.process_sd_distance,
+                 absl::StrCat("--dataset: AToM's UKF process noise on the preferred distance per observation (m; "
+                              "default ",
+                              atom::AtomPredictorParams().process_sd.preferred_distance, ")"))
+      ->check(FiniteIn(0.0, atom::bench::kMaxProcessSd, /*low_open=*/false));
+  app.add_flag("--train-scenes", args.train_scenes,
+               "--dataset: also evaluate the train-only recordings (zara3, uni_examples), outside the mean rows");
   app.add_option("--server", args.server, "run the closed loop through atomd at host:port (env, predictor, planner)");
   app.add_option("--auth-token-file", args.auth_token_file, "--server: file holding the bearer token")
       ->check(CLI::ExistingFile);
@@ -604,9 +619,11 @@ int Main(int argc, char** argv) {
     }
     const bool predictors_given = app.count("--predictors") > 0;
     args.prior.local_game_neighbours = std::max(args.local_games, 0);
-    return atom::bench::CheckStdout(
-        atom::bench::RunDatasetMode(args.dataset, predictors_given ? args.predictors : "cv,sf,atom", args.goals,
-                                    args.max_windows, args.jobs, args.prior, args.out, args.command));
+    if (app.count("--process-sd-vmax") > 0) args.prior.process_sd_vmax = args.process_sd_vmax;
+    if (app.count("--process-sd-distance") > 0) args.prior.process_sd_distance = args.process_sd_distance;
+    return atom::bench::CheckStdout(atom::bench::RunDatasetMode(
+        args.dataset, predictors_given ? args.predictors : "cv,sf,atom", args.goals, args.max_windows, args.jobs,
+        args.prior, args.train_scenes, args.out, args.command));
   }
   return atom::bench::CheckStdout(atom::bench::RunClosedLoop(args));
 }

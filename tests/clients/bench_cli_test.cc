@@ -25,6 +25,9 @@
 
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_split.h"
+#include "tests/testing/golden.h"
 #include "tests/testing/subprocess.h"
 
 namespace atom {
@@ -140,6 +143,61 @@ sys.exit(3)
   const std::map<std::string, std::int64_t> listed = Listed(out, "closed_loop");
   EXPECT_EQ(listed.size(), 4u);
   EXPECT_EQ(listed.count("half_drawn.png"), 0u);
+}
+
+// dataset_metrics.csv as predictor/scene → ADE, in file order of the scenes.
+std::vector<std::pair<std::string, double>> AdeRows(const std::string& csv) {
+  std::vector<std::pair<std::string, double>> rows;
+  for (absl::string_view line : absl::StrSplit(csv, '\n', absl::SkipEmpty())) {
+    const std::vector<std::string> f = absl::StrSplit(line, ',');
+    double ade = 0.0;
+    if (f.size() == 7 && absl::SimpleAtod(f[5], &ade)) rows.emplace_back(f[1] + "/" + f[0], ade);
+  }
+  return rows;
+}
+
+// --train-scenes adds the two train-only recordings after each predictor's mean row and leaves
+// them out of it; --process-sd-vmax reaches AToM's filter (its numbers change, CV's do not).
+TEST_F(BenchCliTest, TrainScenesAreRowsOutsideTheMeanAndProcessNoiseReachesAtom) {
+  const std::vector<std::string> base = {"--dataset",     atom::testing::SharedPath("data/ethucy"),
+                                         "--predictors",  "cv,atom",
+                                         "--goals",       "heading",
+                                         "--max-windows", "1",
+                                         "--no-plots"};
+  ASSERT_EQ(Run(With(base, {"--train-scenes", "--process-sd-vmax", "0.3", "--out", (dir_ / "a").string()})), 0)
+      << Stderr();
+  ASSERT_EQ(Run(With(base, {"--out", (dir_ / "b").string()})), 0) << Stderr();
+  const auto a = AdeRows(ReadAll(dir_ / "a" / "dataset_metrics.csv"));
+  const auto b = AdeRows(ReadAll(dir_ / "b" / "dataset_metrics.csv"));
+  std::vector<std::string> names;
+  for (const auto& [name, ade] : a) names.push_back(name);
+  const std::vector<std::string> expected = {"cv/eth",
+                                             "cv/hotel",
+                                             "cv/univ",
+                                             "cv/zara1",
+                                             "cv/zara2",
+                                             "cv/mean",
+                                             "cv/zara3_trainonly",
+                                             "cv/uni_examples_trainonly",
+                                             "atom/eth",
+                                             "atom/hotel",
+                                             "atom/univ",
+                                             "atom/zara1",
+                                             "atom/zara2",
+                                             "atom/mean",
+                                             "atom/zara3_trainonly",
+                                             "atom/uni_examples_trainonly"};
+  ASSERT_EQ(names, expected);
+  ASSERT_EQ(b.size(), 12u) << "without the flag: the five scenes and the mean, per predictor";
+  for (int p = 0; p < 2; ++p) {
+    double sum = 0.0;
+    for (int s = 0; s < 5; ++s) sum += a[8 * p + s].second;
+    EXPECT_NEAR(a[8 * p + 5].second, sum / 5, 1e-6) << a[8 * p + 5].first << " is the mean of the five test scenes";
+  }
+  for (int s = 0; s < 6; ++s) EXPECT_EQ(a[s].second, b[s].second) << a[s].first;
+  bool atom_changed = false;
+  for (int s = 0; s < 5; ++s) atom_changed = atom_changed || a[8 + s].second != b[6 + s].second;
+  EXPECT_TRUE(atom_changed) << "--process-sd-vmax 0.3 left every AToM row as the default's";
 }
 
 // Item 18: an unwritable --out was found only after the whole run. The default run (every
@@ -263,6 +321,9 @@ TEST_F(BenchCliTest, EveryOutOfRangeNumberIsAFlagErrorNamingTheFlag) {
       {{"--prior-vmax", "-1"}, "--prior-vmax"},
       {{"--prior-distance", "nan"}, "--prior-distance"},
       {{"--prior-distance", "-0.1"}, "--prior-distance"},
+      {{"--dataset", "/nonexistent", "--process-sd-vmax", "nan"}, "--process-sd-vmax"},
+      {{"--dataset", "/nonexistent", "--process-sd-vmax", "-0.1"}, "--process-sd-vmax"},
+      {{"--dataset", "/nonexistent", "--process-sd-distance", "6"}, "--process-sd-distance"},
       {{"--seeds", "0"}, "--seeds"},
       {{"--seeds", "99999999999"}, "--seeds"},
       {{"--seeds", "10001"}, "--seeds"},
