@@ -38,6 +38,10 @@ foreach(suite compliance_atomd external_predictor)
   set_tests_properties(python_${suite}_test PROPERTIES TIMEOUT 300 LABELS "clients;python" ENVIRONMENT
     "ATOM_GYM_ATOMD=$<TARGET_FILE:atomd>;ATOM_GYM_BENCH=$<TARGET_FILE:atom-bench>;ATOM_GYM_BRIDGE=$<TARGET_FILE:atom-bridge>;ATOM_GYM_PROTO_DIR=${ATOM_PYTHON_STUB_DIR};PYTHONPATH=${PROJECT_SOURCE_DIR}/clients/python;PYTHONDONTWRITEBYTECODE=1")
 endforeach()
+# clients/bench/loso.py (leave-one-scene-out choice on ETH/UCY) with the real atom-bench.
+add_test(NAME loso_test COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/loso_test.py)
+set_tests_properties(loso_test PROPERTIES TIMEOUT 600 LABELS clients ENVIRONMENT
+  "ATOM_BENCH=$<TARGET_FILE:atom-bench>;ATOM_ETHUCY=${ATOM_SHARED_DIR}/data/ethucy;LOSO=${PROJECT_SOURCE_DIR}/clients/bench/loso.py;PYTHONDONTWRITEBYTECODE=1")
 # atom-bridge (clients/bridge) as a subprocess against an in-process atomd on port 0.
 atom_add_test(bridge_test bridge_test.cc LIBS atom_server atom_client)
 target_compile_definitions(bridge_test PRIVATE ATOM_BRIDGE_PATH="$<TARGET_FILE:atom-bridge>")
