@@ -19,8 +19,7 @@ std::string_view SolveStatusName(SolveStatus status) {
 }
 
 std::optional<SolveStatus> SolveStatusFromName(std::string_view name) {
-  for (SolveStatus s : {SolveStatus::kConverged, SolveStatus::kMaxIterations, SolveStatus::kMaxTime,
-                        SolveStatus::kNumericalFailure, SolveStatus::kCancelled}) {
+  for (SolveStatus s : kSolveStatuses) {
     if (SolveStatusName(s) == name) return s;
   }
   return std::nullopt;

@@ -17,6 +17,11 @@ enum class SolveStatus : std::uint8_t {
   kCancelled = 4,  // an Interrupt's cancellation (not its deadline: that is kMaxTime)
 };
 
+// Every value, in order.
+inline constexpr SolveStatus kSolveStatuses[] = {SolveStatus::kConverged, SolveStatus::kMaxIterations,
+                                                 SolveStatus::kMaxTime, SolveStatus::kNumericalFailure,
+                                                 SolveStatus::kCancelled};
+
 // "converged", "max_iterations", "max_time", "numerical_failure", "cancelled".
 std::string_view SolveStatusName(SolveStatus status);
 // The inverse of SolveStatusName; nullopt for any other string (including "").

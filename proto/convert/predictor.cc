@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
 
 #include "proto/convert/convert.h"
 
@@ -11,38 +12,28 @@ namespace {
 
 std::uint32_t Count(int n) { return static_cast<std::uint32_t>(std::max(0, n)); }
 
+// The two enums, value for value: one table for both directions.
+constexpr std::pair<SolveStatus, v1::SolveStatus> kSolveStatusToProto[] = {
+    {SolveStatus::kConverged, v1::SOLVE_STATUS_CONVERGED},
+    {SolveStatus::kMaxIterations, v1::SOLVE_STATUS_MAX_ITERATIONS},
+    {SolveStatus::kMaxTime, v1::SOLVE_STATUS_MAX_TIME},
+    {SolveStatus::kNumericalFailure, v1::SOLVE_STATUS_NUMERICAL_FAILURE},
+    {SolveStatus::kCancelled, v1::SOLVE_STATUS_CANCELLED},
+};
+
 v1::SolveStatus SolveStatusToProto(SolveStatus status) {
-  switch (status) {
-    case SolveStatus::kConverged:
-      return v1::SOLVE_STATUS_CONVERGED;
-    case SolveStatus::kMaxIterations:
-      return v1::SOLVE_STATUS_MAX_ITERATIONS;
-    case SolveStatus::kMaxTime:
-      return v1::SOLVE_STATUS_MAX_TIME;
-    case SolveStatus::kNumericalFailure:
-      return v1::SOLVE_STATUS_NUMERICAL_FAILURE;
-    case SolveStatus::kCancelled:
-      return v1::SOLVE_STATUS_CANCELLED;
+  for (const auto& [ours, theirs] : kSolveStatusToProto) {
+    if (ours == status) return theirs;
   }
   return v1::SOLVE_STATUS_UNSPECIFIED;
 }
 
 // The enum when set, else the name (a server from before solve_status sends only the name).
 std::optional<SolveStatus> SolveStatusFromProto(const v1::SolverSummary& summary) {
-  switch (summary.solve_status()) {
-    case v1::SOLVE_STATUS_CONVERGED:
-      return SolveStatus::kConverged;
-    case v1::SOLVE_STATUS_MAX_ITERATIONS:
-      return SolveStatus::kMaxIterations;
-    case v1::SOLVE_STATUS_MAX_TIME:
-      return SolveStatus::kMaxTime;
-    case v1::SOLVE_STATUS_NUMERICAL_FAILURE:
-      return SolveStatus::kNumericalFailure;
-    case v1::SOLVE_STATUS_CANCELLED:
-      return SolveStatus::kCancelled;
-    default:
-      return SolveStatusFromName(summary.status());
+  for (const auto& [ours, theirs] : kSolveStatusToProto) {
+    if (theirs == summary.solve_status()) return ours;
   }
+  return SolveStatusFromName(summary.status());
 }
 
 v1::Dynamics DynamicsToProto(DynamicsKind kind) {

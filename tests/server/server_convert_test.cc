@@ -256,8 +256,7 @@ TEST(ServerConvertTest, StepInfoCarriesTheSubstepMinimumDistance) {
 // server written before solve_status) still converts, and an unknown name means no solve.
 TEST(ServerConvertTest, SolveStatusTravelsAsEnumAndName) {
   SceneSpec scene;
-  for (SolveStatus status : {SolveStatus::kConverged, SolveStatus::kMaxIterations, SolveStatus::kMaxTime,
-                             SolveStatus::kNumericalFailure, SolveStatus::kCancelled}) {
+  for (SolveStatus status : kSolveStatuses) {
     EXPECT_EQ(SolveStatusFromName(SolveStatusName(status)), status);
     Prediction prediction;
     prediction.solver.status = status;
