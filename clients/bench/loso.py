@@ -75,12 +75,12 @@ def run_bench(args, out_dir, predictors, windows, point, train):
     return rows
 
 
-def choose(tuned, grid_points, held_out):
-    """The grid point with the lowest mean ADE over every scene but held_out (ties: the first)."""
+def choose(tuned, held_out):
+    """The index of the tuning run with the lowest mean ADE over every scene but held_out (ties:
+    the first), and that mean."""
     others = [s for s in TEST_SCENES if s != held_out] + TRAIN_SCENES
     best, best_score = None, None
-    for i, point in enumerate(grid_points):
-        rows = tuned[i]
+    for i, rows in enumerate(tuned):
         score = sum(rows[("atom", s)]["ade"] for s in others) / len(others)
         if best_score is None or score < best_score:
             best, best_score = i, score
@@ -116,7 +116,7 @@ def main():
               file=sys.stderr)
         tuned = [run_bench(args, os.path.join(args.out, "tune", label(p)), "atom", args.tune_windows, p, True)
                  for p in grid_points]
-        choices = {s: choose(tuned, grid_points, s) for s in TEST_SCENES}
+        choices = {s: choose(tuned, s) for s in TEST_SCENES}
         print(f"held-out runs: {args.eval_windows or 'all'} windows per scene", file=sys.stderr)
         evaluated = {}
         for i in sorted({i for i, _ in choices.values()}):
