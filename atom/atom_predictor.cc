@@ -174,7 +174,7 @@ void AtomPredictor::RestoreBelief() {
 }
 
 absl::Status AtomPredictor::UpdateBelief(const JointObservation& obs, const Interrupt& interrupt, int* unconverged,
-                                         int* completed) {
+                                         int* completed, int* iterations) {
   saved_mean_ = filter_->mean();
   saved_covariance_ = filter_->covariance();
   if (params_.reset_covariance_each_step) {
@@ -184,6 +184,7 @@ absl::Status AtomPredictor::UpdateBelief(const JointObservation& obs, const Inte
   const Eigen::MatrixXd& sigmas = filter_->measurement_points();
   const int count = filter_->num_sigma_points();
   sigma_state_.assign(count, 0);
+  sigma_iterations_.assign(count, 0);
   pool_->ParallelFor(count, [&](int j, int worker) {
     // The centre point is the θ the previous prediction was solved with: reuse that solve.
     if (j == 0 && (sigmas.col(0).array() == previous_theta_.array()).all()) {
@@ -194,6 +195,7 @@ absl::Status AtomPredictor::UpdateBelief(const JointObservation& obs, const Inte
     if (interrupt.Stopped()) return;  // skipped
     IlqGameSolver& solver = *sigma_solvers_[worker];
     const GameSolution& s = solver.Solve(previous_state_, sigmas.col(j), previous_controls_, &interrupt);
+    sigma_iterations_[j] = s.iterations;
     if (s.status == SolveStatus::kCancelled ||
         (s.status == SolveStatus::kMaxTime && interrupt.reason() != StopReason::kNone)) {
       return;  // cut short
@@ -206,6 +208,7 @@ absl::Status AtomPredictor::UpdateBelief(const JointObservation& obs, const Inte
     *completed += state != 0;
     *unconverged += state != 1;
   }
+  for (int n : sigma_iterations_) *iterations += n;
   if (interrupt.reason() != StopReason::kNone) {
     RestoreBelief();
     return absl::OkStatus();
@@ -231,13 +234,14 @@ absl::StatusOr<Prediction> AtomPredictor::ObserveInterruptible(const JointObserv
   IlqGameSolver& solver = *predictor_solver_;
   int unconverged = 0;
   int completed = 0;
+  int sigma_iterations = 0;
   const int sigma_count = filter_->num_sigma_points();
   std::string belief_error;
   bool updated = false;  // the filter moved: an interrupt of the prediction must undo it
   auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - start).count(); };
   if (has_previous_ && params_.adapt) {
     // A failed update leaves θ̂ and P as they were (the filter guarantees it) and is reported.
-    const absl::Status s = UpdateBelief(obs, interrupt, &unconverged, &completed);
+    const absl::Status s = UpdateBelief(obs, interrupt, &unconverged, &completed, &sigma_iterations);
     if (interrupt.reason() == StopReason::kCancelled) {
       return absl::CancelledError(absl::StrFormat(
           "atom: cancelled after %.3f s, in the belief update (%d of %d sigma-point solves done); nothing changed",
@@ -287,6 +291,7 @@ absl::StatusOr<Prediction> AtomPredictor::ObserveInterruptible(const JointObserv
   prediction.solver.residual = s.residual;
   prediction.solver.step_norm = s.step_norm;
   prediction.solver.unconverged_sigma_solves = unconverged;
+  prediction.solver.total_iterations = sigma_iterations + s.iterations;
   std::string& message = prediction.solver.message;
   if (!belief_error.empty()) message = "belief update skipped: " + belief_error;
   if (prediction_cut) {

@@ -113,7 +113,9 @@ class AtomPredictor final : public Predictor {
   absl::Status Initialize();
   // UKF update from the transition previous_state_ → obs. If `interrupt` trips, the filter is
   // restored to its state before the call and OK is returned with *completed < the solves.
-  absl::Status UpdateBelief(const JointObservation& obs, const Interrupt& interrupt, int* unconverged, int* completed);
+  // *iterations gets the sigma-point solves' iterations added.
+  absl::Status UpdateBelief(const JointObservation& obs, const Interrupt& interrupt, int* unconverged, int* completed,
+                            int* iterations);
   void RestoreBelief();
   void MeasurementOf(const IlqGameSolver& solver, const GameSolution& solution, Eigen::Ref<Eigen::VectorXd> z) const;
 
@@ -135,7 +137,8 @@ class AtomPredictor final : public Predictor {
   Eigen::MatrixXd warm_, sigma_measurements_;
   Eigen::VectorXd saved_mean_;  // the filter's state before this Observe's update (interrupts undo it)
   Eigen::MatrixXd saved_covariance_;
-  std::vector<int> sigma_state_;  // per sigma point: 0 skipped or cut, 1 converged, 2 done unconverged
+  std::vector<int> sigma_state_;       // per sigma point: 0 skipped or cut, 1 converged, 2 done unconverged
+  std::vector<int> sigma_iterations_;  // per sigma point: its solve's iterations (0 if reused or skipped)
   Eigen::VectorXd x_, z_, theta_;
 };
 

@@ -87,6 +87,7 @@ struct LocalGames::Ego {
   // Workspaces.
   Eigen::MatrixXd Z = Eigen::MatrixXd::Zero(4, 5);
   std::vector<int> sigma_state;  // per sigma point: 0 skipped or cut, 1 converged, 2 done unconverged
+  int sigma_iterations = 0;      // of this update's sigma-point solves
   Eigen::VectorXd theta_j;
   std::vector<AgentState> member_obs;
   Eigen::MatrixXd mapped, warm;
@@ -195,6 +196,7 @@ void LocalGames::SigmaSolves(Ego& e, const Interrupt& interrupt) {
     e.theta_j = e.theta;
     e.theta_j.segment<2>(2 * e.self) = sigmas.col(j);
     const GameSolution& s = solver.Solve(e.x, e.theta_j, e.controls, &interrupt);
+    e.sigma_iterations += s.iterations;
     if (s.status == SolveStatus::kCancelled ||
         (s.status == SolveStatus::kMaxTime && interrupt.reason() != StopReason::kNone)) {
       return;  // cut short
@@ -284,6 +286,7 @@ absl::StatusOr<Prediction> LocalGames::Observe(const JointObservation& obs, cons
   const auto note_failure = [&](int i, absl::string_view what) {
     if (belief_failures++ == 0) belief_error = absl::StrCat("agent ", i, ": ", what);
   };
+  for (auto& e : egos_) e->sigma_iterations = 0;
   if (has_previous_ && params_.adapt) {
     for (int i = 0; i < N; ++i) {
       Ego& e = *egos_[i];
@@ -366,6 +369,7 @@ absl::StatusOr<Prediction> LocalGames::Observe(const JointObservation& obs, cons
       prediction.solver.status = e.status;
     }
     prediction.solver.iterations = std::max(prediction.solver.iterations, e.iterations);
+    prediction.solver.total_iterations += e.iterations + e.sigma_iterations;
     prediction.solver.residual = std::max(prediction.solver.residual, e.residual);
     prediction.solver.step_norm = std::max(prediction.solver.step_norm, e.step_norm);
   }

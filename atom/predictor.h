@@ -47,11 +47,12 @@ struct JointObservation {
 // Summary of the game solve behind a prediction (empty for predictors without one).
 struct SolverSummary {
   std::optional<SolveStatus> status;  // nullopt if no solve (CV, SF)
-  int iterations = 0;
-  double residual = 0.0;             // first-order (Nash stationarity) residual at the returned solution
-  double step_norm = 0.0;            // the last LQ step's largest state change: the distance to the fixed point
-  int unconverged_sigma_solves = 0;  // AToM: sigma-point solves of this step's update that did not converge
-  std::string message;               // why a solve or the belief update failed; "" if nothing did
+  int iterations = 0;                 // the prediction solve's (with local games: the largest of them)
+  double residual = 0.0;              // first-order (Nash stationarity) residual at the returned solution
+  double step_norm = 0.0;             // the last LQ step's largest state change: the distance to the fixed point
+  int unconverged_sigma_solves = 0;   // AToM: sigma-point solves of this step's update that did not converge
+  int total_iterations = 0;           // AToM: iterations of every solve of this step (sigma points and prediction)
+  std::string message;                // why a solve or the belief update failed; "" if nothing did
 
   bool operator==(const SolverSummary&) const = default;
 };

@@ -169,6 +169,7 @@ void PredictionToProto(const Prediction& prediction, const SceneSpec& scene, v1:
   s->set_iterations(Count(prediction.solver.iterations));
   s->set_residual(prediction.solver.residual);
   s->set_unconverged_sigma_solves(Count(prediction.solver.unconverged_sigma_solves));
+  s->set_total_iterations(Count(prediction.solver.total_iterations));
   s->set_message(prediction.solver.message);
   s->set_step_norm(prediction.solver.step_norm);
   proto->set_wall_time_s(prediction.wall_time_s);
@@ -196,6 +197,7 @@ void PredictionFromProto(const v1::Prediction& proto, int step, Prediction* out)
   out->solver.iterations = static_cast<int>(proto.solver().iterations());
   out->solver.residual = proto.solver().residual();
   out->solver.unconverged_sigma_solves = static_cast<int>(proto.solver().unconverged_sigma_solves());
+  out->solver.total_iterations = static_cast<int>(proto.solver().total_iterations());
   out->solver.message = proto.solver().message();
   out->solver.step_norm = proto.solver().step_norm();
   out->wall_time_s = proto.wall_time_s();

@@ -107,6 +107,31 @@ TEST(AtomPredictor, PredictionHasEveryAgentFromTheObservedPositionOn) {
   EXPECT_EQ(p.step, 0);
 }
 
+// SolverSummary.total_iterations: the prediction solve's alone on a round's first step; from
+// the second on also the update's sigma-point solves, all but the reused centre (2L of them,
+// L = 4), each at least one iteration and at most sigma_max_iterations; game_static has none.
+TEST(AtomPredictor, TotalIterationsCountTheSigmaPointSolves) {
+  const SceneSpec scene = TwoWalkers(1.0);
+  for (bool adapt : {true, false}) {
+    SCOPED_TRACE(adapt);
+    AtomPredictorParams params;
+    params.adapt = adapt;
+    auto predictor = AtomPredictor::Create(scene, params).value();
+    const Prediction first =
+        predictor->Observe({0.0, {{Vec2(0, 0), Vec2(0.8, 0)}, {Vec2(0, 1), Vec2(0.8, 0)}}}).value();
+    EXPECT_EQ(first.solver.total_iterations, first.solver.iterations);
+    const Prediction second =
+        predictor->Observe({1.0, {{Vec2(0.7, 0), Vec2(0.7, 0)}, {Vec2(0.9, 1.1), Vec2(0.9, 0.1)}}}).value();
+    const int sigma = second.solver.total_iterations - second.solver.iterations;
+    if (adapt) {
+      EXPECT_GE(sigma, 8);
+      EXPECT_LE(sigma, 8 * params.sigma_max_iterations);
+    } else {
+      EXPECT_EQ(sigma, 0);
+    }
+  }
+}
+
 TEST(AtomPredictor, GameStaticKeepsThePriorWhileAtomAdapts) {
   const SceneSpec scene = TwoWalkers(1.0);
   PredictorConfig config;

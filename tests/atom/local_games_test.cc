@@ -138,6 +138,9 @@ TEST(LocalGames, FarApartGroupsPlayTheirOwnGroupsGame) {
       EXPECT_LT((p.trajectories[3 + i][k] - pb.trajectories[i][k]).norm(), 1e-9) << i << " " << k;
     }
   }
+  // Each of the six egos solved its group's game: total_iterations sums those six solves.
+  EXPECT_EQ(p.solver.total_iterations, 3 * pa.solver.iterations + 3 * pb.solver.iterations);
+  EXPECT_EQ(p.solver.iterations, std::max(pa.solver.iterations, pb.solver.iterations));
   // The groups' paths cross: the game's interaction terms shaped them (not constant velocity).
   double bend = 0.0;
   for (int i = 0; i < 3; ++i) {

@@ -283,6 +283,24 @@ TEST(ServerConvertTest, SolveStatusTravelsAsEnumAndName) {
   EXPECT_EQ(SolveStatusFromName(""), std::nullopt);
 }
 
+// Every field of SolverSummary travels exactly.
+TEST(ServerConvertTest, SolverSummaryTravelsExactly) {
+  Prediction prediction;
+  prediction.solver.status = SolveStatus::kMaxIterations;
+  prediction.solver.iterations = 17;
+  prediction.solver.residual = 0.125;
+  prediction.solver.step_norm = 3.5e-3;
+  prediction.solver.unconverged_sigma_solves = 2;
+  prediction.solver.total_iterations = 123;
+  prediction.solver.message = "belief update skipped: x";
+  v1::Prediction proto;
+  convert::PredictionToProto(prediction, SceneSpec(), &proto);
+  EXPECT_EQ(proto.solver().total_iterations(), 123u);
+  Prediction back;
+  convert::PredictionFromProto(proto, 0, &back);
+  EXPECT_EQ(back.solver, prediction.solver);
+}
+
 // The deprecated BeliefPrior and BehaviourParams, the type that replaced it in Agent.belief_prior
 // and AgentInfo.belief_prior, are wire-identical: bytes written with either parse as the other.
 TEST(ServerConvertTest, TheOldBeliefPriorBytesParseAsBehaviourParams) {

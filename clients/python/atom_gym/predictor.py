@@ -100,6 +100,7 @@ def prediction_from_proto(response):
     solver = {"status": p.solver.status, "iterations": p.solver.iterations,
               "residual": p.solver.residual,
               "unconverged_sigma_solves": p.solver.unconverged_sigma_solves,
+              "total_iterations": p.solver.total_iterations,
               "message": p.solver.message, "step_norm": p.solver.step_norm}
     return Prediction(session_id=response.session_id, step=response.step, sequence=response.sequence,
                       trajectories=trajectories, kinds=kinds,

@@ -36,6 +36,8 @@ def test_atom_prediction_shapes_and_theta(client, env, horizon):
     assert np.all(np.linalg.eigvalsh(pred.theta_cov) > 0)
     assert np.all(pred.theta_std > 0)
     assert pred.solver["status"] in ("converged", "max_iterations", "max_time")
+    # A round's first step has no belief update: the prediction solve is every solve.
+    assert pred.solver["total_iterations"] == pred.solver["iterations"] > 0
     assert pred.step == 0 and pred.sequence == 0
     assert np.all(np.isfinite(pred.trajectories))
     assert pred.robot_trajectory().shape == (horizon + 1, 2)
@@ -52,6 +54,7 @@ def test_theta_adapts_over_a_round(client, env):
             if terminated or truncated:
                 break
     assert last.step > 0 and last.sequence == last.step
+    assert last.solver["total_iterations"] > last.solver["iterations"]  # and the sigma-point solves
     assert not np.allclose(first.theta_mean, last.theta_mean)
     assert np.all(np.isfinite(last.theta_mean)) and np.all(last.theta[:, 0] > 0)
 
