@@ -9,7 +9,10 @@
 //                                      on N people in two crossing streams at 2.5 Hz, horizon 12
 //                                      (ETH/UCY's), scripted walks, one round of 30 Observes;
 //                                      counters per Observe: the iterations of its slowest
-//                                      prediction solve, unconverged sigma-point solves
+//                                      prediction solve, the iterations of all its solves per
+//                                      agent, wall time per iteration, unconverged sigma-point solves
+//   BM_AtomObserve/plaza/agents:N      the same on N people at constant density (one per 4 m²),
+//                                      walking in all directions: the cost of N at fixed difficulty
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -191,28 +194,28 @@ BENCHMARK_CAPTURE(BM_AtomObserve, corridor, "corridor")
     ->Unit(benchmark::kMicrosecond)
     ->UseRealTime();
 
-// Two streams crossing at the origin (even agents east, odd ones north, 4 abreast on a 1.5 m
-// grid), agent 0 the robot; each walks at 0.8–1.0 m/s with a sideways sway. One round: 30 steps.
-std::vector<JointObservation> CrowdRound(int n, SceneSpec* scene) {
+// One round of 30 observations at 2.5 Hz (horizon 12, ETH/UCY's) of people walking straight at
+// 0.8–1.0 m/s along `headings` from `starts` with a sideways sway, towards goals 14 m ahead;
+// agent 0 is the robot.
+std::vector<JointObservation> WalkingRound(const std::vector<Vec2>& starts, const std::vector<Vec2>& headings,
+                                           SceneSpec* scene) {
+  const int n = static_cast<int>(starts.size());
   scene->kinds.clear();
   scene->goals.clear();
   scene->radii.clear();
   std::vector<AgentState> agents(n);
   for (int i = 0; i < n; ++i) {
     scene->kinds.push_back(i == 0 ? AgentKind::kRobot : AgentKind::kHuman);
-    const double lateral = -2.25 + 1.5 * ((i / 2) % 4);
-    const double back = -6.0 - 1.5 * ((i / 2) / 4);
-    const bool east = i % 2 == 0;
-    scene->goals.push_back(east ? Vec2(14, lateral) : Vec2(lateral, 14));
+    scene->goals.push_back(starts[i] + 14.0 * headings[i]);
     scene->radii.push_back(0.25);
-    agents[i].position = east ? Vec2(back, lateral) : Vec2(lateral, back);
+    agents[i].position = starts[i];
   }
   scene->dt = 0.4;
   scene->horizon = 12;
   std::vector<JointObservation> round;
   for (int t = 0; t < 30; ++t) {
     for (int i = 0; i < n; ++i) {
-      const Vec2 dir = i % 2 == 0 ? Vec2(1, 0) : Vec2(0, 1);
+      const Vec2& dir = headings[i];
       agents[i].velocity = (0.8 + 0.05 * (i % 5)) * dir + 0.1 * std::sin(0.7 * t + i) * Vec2(-dir.y(), dir.x());
       if (t > 0) agents[i].position += scene->dt * agents[i].velocity;
     }
@@ -221,15 +224,44 @@ std::vector<JointObservation> CrowdRound(int n, SceneSpec* scene) {
   return round;
 }
 
-void BM_AtomObserveCrowd(benchmark::State& state) {
+// Two streams crossing at the origin: even agents east, odd ones north, 4 abreast on a 1.5 m
+// grid. The streams get longer with N, so more people are in the crossing at once.
+std::vector<JointObservation> CrowdRound(int n, SceneSpec* scene) {
+  std::vector<Vec2> starts, headings;
+  for (int i = 0; i < n; ++i) {
+    const double lateral = -2.25 + 1.5 * ((i / 2) % 4);
+    const double back = -6.0 - 1.5 * ((i / 2) / 4);
+    const bool east = i % 2 == 0;
+    starts.push_back(east ? Vec2(back, lateral) : Vec2(lateral, back));
+    headings.push_back(east ? Vec2(1, 0) : Vec2(0, 1));
+  }
+  return WalkingRound(starts, headings, scene);
+}
+
+// A plaza at constant density whatever N: people on a square grid of 2 m (one per 4 m², with a
+// 0.3 m jitter), each walking its own way (headings spread by the golden angle), so a person
+// meets about as many others in a round at every N; only the edge, where people have fewer
+// neighbours, is relatively larger for small N.
+std::vector<JointObservation> PlazaRound(int n, SceneSpec* scene) {
+  const int columns = static_cast<int>(std::ceil(std::sqrt(static_cast<double>(n))));
+  std::vector<Vec2> starts, headings;
+  for (int i = 0; i < n; ++i) {
+    starts.push_back(2.0 * Vec2(i % columns, i / columns) + 0.3 * Vec2(std::sin(1.3 * i), std::cos(1.7 * i)));
+    const double angle = 2.39996323 * i;  // the golden angle, rad
+    headings.push_back(Vec2(std::cos(angle), std::sin(angle)));
+  }
+  return WalkingRound(starts, headings, scene);
+}
+
+void RunCrowdObserve(benchmark::State& state, std::vector<JointObservation> (*make_round)(int, SceneSpec*)) {
   SceneSpec scene;
-  const std::vector<JointObservation> round = CrowdRound(static_cast<int>(state.range(0)), &scene);
+  const std::vector<JointObservation> round = make_round(static_cast<int>(state.range(0)), &scene);
   AtomPredictorParams params;
   params.local_game_neighbours = kDefaultLocalGameNeighbours;
   params.threads = static_cast<int>(state.range(1));
   auto predictor = AtomPredictor::Create(scene, params).value();
   size_t k = 0;
-  double iterations = 0, unconverged = 0;
+  double iterations = 0, total = 0, unconverged = 0;
   for (auto _ : state) {
     if (k == round.size()) {
       k = 0;
@@ -237,16 +269,28 @@ void BM_AtomObserveCrowd(benchmark::State& state) {
     }
     const Prediction p = predictor->Observe(round[k++]).value();
     iterations += p.solver.iterations;
+    total += p.solver.total_iterations;
     unconverged += p.solver.unconverged_sigma_solves;
   }
+  const double n = static_cast<double>(scene.num_agents());
   state.counters["iterations"] = benchmark::Counter(iterations, benchmark::Counter::kAvgIterations);
+  state.counters["iterations_per_agent"] = benchmark::Counter(total / n, benchmark::Counter::kAvgIterations);
+  state.counters["s_per_iteration"] =  // wall time per solver iteration
+      benchmark::Counter(total, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   state.counters["unconverged"] = benchmark::Counter(unconverged, benchmark::Counter::kAvgIterations);
 }
-BENCHMARK(BM_AtomObserveCrowd)
+BENCHMARK_CAPTURE(RunCrowdObserve, crowd, CrowdRound)
     ->Name("BM_AtomObserve/crowd")
     ->ArgNames({"agents", "threads"})
     ->ArgsProduct({{8, 16, 32, 64}, {1, 2}})
     ->Iterations(30)  // exactly one round: every step weighs the same for every N
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(RunCrowdObserve, plaza, PlazaRound)
+    ->Name("BM_AtomObserve/plaza")
+    ->ArgNames({"agents", "threads"})
+    ->ArgsProduct({{8, 16, 32, 64}, {1, 2}})
+    ->Iterations(30)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
