@@ -1,5 +1,7 @@
 #include "clients/bench/dataset_mode.h"
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -121,7 +123,15 @@ int RunDatasetMode(const std::string& data_dir, const std::string& predictors_ar
                     << (done == total ? "\n" : "") << std::flush;
         }
       };
-      const dataset::PredictorFactory factory = [&](const SceneSpec& scene) { return MakePredictor(p, scene, config); };
+      const dataset::PredictorFactory factory = [&](const SceneSpec& scene, const dataset::TaskObservation& seen) {
+        if (!prior.noise_from_tracks || !(*prior.noise_from_tracks > 0.0) || !std::isfinite(seen.track_roughness)) {
+          return MakePredictor(p, scene, config);
+        }
+        PredictorConfig noisy = config;
+        noisy.atom.position_noise_sd = std::max(*prior.noise_from_tracks * seen.track_roughness, kMinPositionNoise);
+        noisy.atom.velocity_noise_sd = std::sqrt(2.0) * noisy.atom.position_noise_sd / scene.dt;
+        return MakePredictor(p, scene, noisy);
+      };
       absl::StatusOr<std::vector<dataset::SceneMetrics>> result = dataset::EvaluateWindows(*scenes, factory, options);
       if (!result.ok()) {
         std::cerr << "atom-bench: " << p << ": " << result.status().message() << "\n";

@@ -30,7 +30,16 @@ struct DatasetPrior {
   // library's defaults.
   std::optional<double> process_sd_vmax;      // m/s
   std::optional<double> process_sd_distance;  // m
+  // C > 0: AToM's measurement noise per window from its observed tracks instead of the library's
+  // fixed σ_p, σ_v: σ_p = max(C·r, kMinPositionNoise) with r the window's (or sub-scene's)
+  // dataset::TrackRoughness, and σ_v = √2·σ_p/dt (a velocity is the difference of two positions).
+  // A window where nobody walks keeps the fixed values. Unset or 0: the fixed values.
+  std::optional<double> noise_from_tracks;
 };
+
+// The floor of σ_p under --noise-from-tracks (m): a perfectly smooth window must not make the
+// filter trust its measurements without limit.
+inline constexpr double kMinPositionNoise = 0.005;
 
 // dataset_metrics.csv is written into out_dir by the rule of output_dir.h (mode "dataset";
 // `command` goes into the manifest). train_scenes: also the rows of EthUcyTrainOnly()'s

@@ -88,9 +88,10 @@ constexpr char kPython[] = "/usr/bin/python3";
 constexpr int kMaxSeeds = 10000;
 constexpr int kMaxRounds = 10000;  // the scenario's own count is checked by the run
 constexpr int kMaxWindows = 1000000;
-constexpr double kMaxPriorSpeed = 20.0;     // m/s
-constexpr double kMaxPriorDistance = 20.0;  // m
-constexpr double kMaxProcessSd = 5.0;       // m/s or m, per observation
+constexpr double kMaxPriorSpeed = 20.0;       // m/s
+constexpr double kMaxPriorDistance = 20.0;    // m
+constexpr double kMaxProcessSd = 5.0;         // m/s or m, per observation
+constexpr double kMaxNoiseFromTracks = 10.0;  // --noise-from-tracks C
 
 // A CLI11 check of a real-valued flag: a finite number in [low, high] ((low, high] if
 // `low_open`). "nan", "inf" and numbers beyond double's range are refused — CLI::PositiveNumber
@@ -147,6 +148,7 @@ struct Args {
   int local_games = -1;              // --local-games; unset: kDefaultLocalGameNeighbours (closed loop), 0 (--dataset)
   double process_sd_vmax = 0.0;      // --process-sd-vmax, if given
   double process_sd_distance = 0.0;  // --process-sd-distance, if given
+  double noise_from_tracks = 0.0;    // --noise-from-tracks, if given
   bool train_scenes = false;
   std::string server;
   std::string auth_token_file;
@@ -567,6 +569,11 @@ int Main(int argc, char** argv) {
                               "default ",
                               atom::AtomPredictorParams().process_sd.preferred_distance, ")"))
       ->check(FiniteIn(0.0, atom::bench::kMaxProcessSd, /*low_open=*/false));
+  app.add_option("--noise-from-tracks", args.noise_from_tracks,
+                 "--dataset: AToM's measurement noise from each window's observed tracks: position sd = C x their "
+                 "roughness (median RMS second difference of the walkers' positions), velocity sd = sqrt(2) x that "
+                 "/ dt; 0: the fixed defaults")
+      ->check(FiniteIn(0.0, atom::bench::kMaxNoiseFromTracks, /*low_open=*/false));
   app.add_flag("--train-scenes", args.train_scenes,
                "--dataset: also evaluate the train-only recordings (zara3, uni_examples), outside the mean rows");
   app.add_option("--server", args.server, "run the closed loop through atomd at host:port (env, predictor, planner)");
@@ -621,6 +628,7 @@ int Main(int argc, char** argv) {
     args.prior.local_game_neighbours = std::max(args.local_games, 0);
     if (app.count("--process-sd-vmax") > 0) args.prior.process_sd_vmax = args.process_sd_vmax;
     if (app.count("--process-sd-distance") > 0) args.prior.process_sd_distance = args.process_sd_distance;
+    if (app.count("--noise-from-tracks") > 0) args.prior.noise_from_tracks = args.noise_from_tracks;
     return atom::bench::CheckStdout(atom::bench::RunDatasetMode(
         args.dataset, predictors_given ? args.predictors : "cv,sf,atom", args.goals, args.max_windows, args.jobs,
         args.prior, args.train_scenes, args.out, args.command));

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <mutex>
 #include <numeric>
 #include <system_error>
@@ -119,7 +120,10 @@ absl::Status RunTask(const std::string& scene_name, int window_index, const Wind
                                                ": ", s.message()));
   };
 
-  absl::StatusOr<std::unique_ptr<Predictor>> predictor = factory(spec);
+  std::vector<absl::Span<const Vec2>> observed(n);
+  for (int a = 0; a < n; ++a) observed[a] = absl::MakeConstSpan(w.people[members[a]].positions).first(n_o);
+  const TaskObservation seen{.track_roughness = TrackRoughness(observed, o.dt)};
+  absl::StatusOr<std::unique_ptr<Predictor>> predictor = factory(spec, seen);
   if (!predictor.ok()) return context("creating the predictor", predictor.status());
   if (*predictor == nullptr) {
     return absl::InternalError(absl::StrCat(Describe(scene_name, window_index, w), ": the factory returned null"));
@@ -212,6 +216,23 @@ Vec2 HeadingGoal(absl::Span<const Vec2> observed, double dt, const GoalParams& p
   const double speed = v.norm();
   if (!(speed >= params.standing_speed) || speed == 0.0) return p;
   return p + params.heading_distance * (v / speed);
+}
+
+double TrackRoughness(absl::Span<const absl::Span<const Vec2>> observed, double dt, double walking_speed) {
+  std::vector<double> rough;
+  for (absl::Span<const Vec2> p : observed) {
+    const int n = static_cast<int>(p.size());
+    if (n < 3) continue;
+    double path = 0.0, sum = 0.0;
+    for (int k = 1; k < n; ++k) path += (p[k] - p[k - 1]).norm();
+    if (!(path >= walking_speed * dt * (n - 1))) continue;
+    for (int k = 2; k < n; ++k) sum += (p[k] - 2.0 * p[k - 1] + p[k - 2]).squaredNorm();
+    rough.push_back(std::sqrt(sum / (n - 2)));
+  }
+  if (rough.empty()) return std::numeric_limits<double>::quiet_NaN();
+  const auto middle = rough.begin() + static_cast<std::ptrdiff_t>(rough.size() / 2);
+  std::nth_element(rough.begin(), middle, rough.end());
+  return *middle;
 }
 
 std::vector<int> SubsampleWindows(int n, int max) {

@@ -5,7 +5,8 @@
 // positions[k] the person in the window's frame k:
 //   SceneSpec: one kHuman agent per counted person (no robot), goals from the goal source,
 //     radii = EvalOptions::radius, no obstacles, dt = 0.4 s, horizon = n_p.
-//   A fresh predictor from the factory, then Observe(x_k) for k = 0..n_o−1 (the predictor sees
+//   A fresh predictor from the factory (told the TaskObservation of the task's people: the
+//     roughness of their observed tracks), then Observe(x_k) for k = 0..n_o−1 (the predictor sees
 //     every observed frame, so AToM can update θ over them) with time = k·dt and
 //       position_k = positions[k],
 //       velocity_k = (positions[k] − positions[k−1]) / dt           for k ≥ 1,
@@ -22,7 +23,7 @@
 // window are dropped, as in SGAN (pedestrian_data.h).
 //
 // No leakage. The predictor is given positions[0..n_o−1] and nothing later — neither in an
-// observation nor in a goal:
+// observation, nor in the TaskObservation, nor in a goal:
 //   none      → the last observed position (a "no information" goal: CV ignores goals; do not
 //               run goal-seeking predictors with it);
 //   heading   → p + heading_distance·v/|v| with p, v the last observed position and velocity;
@@ -52,6 +53,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -82,7 +84,23 @@ struct GoalParams {
 // The `heading` goal from observed positions only (at least two), as described above.
 Vec2 HeadingGoal(absl::Span<const Vec2> observed, double dt, const GoalParams& params = {});
 
-using PredictorFactory = std::function<absl::StatusOr<std::unique_ptr<Predictor>>(const SceneSpec&)>;
+// What a predictor factory is told of a task besides its SceneSpec; observed data only.
+struct TaskObservation {
+  // How rough the task's observed tracks are: TrackRoughness over its people (m; NaN if
+  // nobody walks). ETH/UCY's two sources differ about threefold (medians over the walkers of
+  // the test sets: ETH 0.14 m, HOTEL 0.09 m; UNIV 0.045 m, ZARA1 0.033 m, ZARA2 0.038 m).
+  double track_roughness = std::numeric_limits<double>::quiet_NaN();
+};
+
+// The median, over the tracks whose mean observed speed is at least `walking_speed`, of each
+// track's RMS second difference sqrt(mean_k ‖p_k − 2p_{k−1} + p_{k−2}‖²), k = 2..n−1, over its
+// observed positions p_0..p_{n−1} (m; the upper median for an even count). It measures
+// the annotation noise plus the real changes of velocity. NaN if no track walks or has fewer than
+// 3 positions.
+double TrackRoughness(absl::Span<const absl::Span<const Vec2>> observed, double dt, double walking_speed = 0.3);
+
+using PredictorFactory =
+    std::function<absl::StatusOr<std::unique_ptr<Predictor>>(const SceneSpec&, const TaskObservation&)>;
 
 struct EvalOptions {
   GoalSource goal = GoalSource::kNone;

@@ -200,6 +200,28 @@ TEST_F(BenchCliTest, TrainScenesAreRowsOutsideTheMeanAndProcessNoiseReachesAtom)
   EXPECT_TRUE(atom_changed) << "--process-sd-vmax 0.3 left every AToM row as the default's";
 }
 
+// --noise-from-tracks C reaches AToM's filter (its rows change, CV's do not); C = 0 is the
+// fixed default, bit for bit.
+TEST_F(BenchCliTest, NoiseFromTracksReachesAtomAndZeroIsTheDefault) {
+  const std::vector<std::string> base = {"--dataset",     atom::testing::SharedPath("data/ethucy"),
+                                         "--predictors",  "cv,atom",
+                                         "--goals",       "heading",
+                                         "--max-windows", "1",
+                                         "--no-plots"};
+  ASSERT_EQ(Run(With(base, {"--noise-from-tracks", "0.5", "--out", (dir_ / "a").string()})), 0) << Stderr();
+  ASSERT_EQ(Run(With(base, {"--noise-from-tracks", "0", "--out", (dir_ / "b").string()})), 0) << Stderr();
+  ASSERT_EQ(Run(With(base, {"--out", (dir_ / "c").string()})), 0) << Stderr();
+  const auto a = AdeRows(ReadAll(dir_ / "a" / "dataset_metrics.csv"));
+  const auto b = AdeRows(ReadAll(dir_ / "b" / "dataset_metrics.csv"));
+  EXPECT_EQ(ReadAll(dir_ / "b" / "dataset_metrics.csv"), ReadAll(dir_ / "c" / "dataset_metrics.csv"));
+  ASSERT_EQ(a.size(), 12u);
+  ASSERT_EQ(b.size(), 12u);
+  for (int s = 0; s < 6; ++s) EXPECT_EQ(a[s].second, b[s].second) << a[s].first;
+  bool atom_changed = false;
+  for (int s = 6; s < 11; ++s) atom_changed = atom_changed || a[s].second != b[s].second;
+  EXPECT_TRUE(atom_changed) << "--noise-from-tracks 0.5 left every AToM row as the default's";
+}
+
 // Item 18: an unwritable --out was found only after the whole run. The default run (every
 // scenario, every predictor) takes minutes; the refusal must come at once.
 TEST_F(BenchCliTest, AnUnwritableOutFolderIsRefusedBeforeTheRun) {
@@ -324,6 +346,8 @@ TEST_F(BenchCliTest, EveryOutOfRangeNumberIsAFlagErrorNamingTheFlag) {
       {{"--dataset", "/nonexistent", "--process-sd-vmax", "nan"}, "--process-sd-vmax"},
       {{"--dataset", "/nonexistent", "--process-sd-vmax", "-0.1"}, "--process-sd-vmax"},
       {{"--dataset", "/nonexistent", "--process-sd-distance", "6"}, "--process-sd-distance"},
+      {{"--dataset", "/nonexistent", "--noise-from-tracks", "-1"}, "--noise-from-tracks"},
+      {{"--dataset", "/nonexistent", "--noise-from-tracks", "inf"}, "--noise-from-tracks"},
       {{"--seeds", "0"}, "--seeds"},
       {{"--seeds", "99999999999"}, "--seeds"},
       {{"--seeds", "10001"}, "--seeds"},

@@ -38,7 +38,7 @@ std::string WriteTemp(const std::string& name, const std::string& text) {
 }
 
 PredictorFactory CvFactory() {
-  return [](const SceneSpec& s) -> absl::StatusOr<std::unique_ptr<Predictor>> {
+  return [](const SceneSpec& s, const TaskObservation&) -> absl::StatusOr<std::unique_ptr<Predictor>> {
     absl::StatusOr<std::unique_ptr<CvPredictor>> p = CvPredictor::Create(s);
     if (!p.ok()) return p.status();
     return std::unique_ptr<Predictor>(*std::move(p));
@@ -46,7 +46,7 @@ PredictorFactory CvFactory() {
 }
 
 PredictorFactory SfFactory() {
-  return [](const SceneSpec& s) -> absl::StatusOr<std::unique_ptr<Predictor>> {
+  return [](const SceneSpec& s, const TaskObservation&) -> absl::StatusOr<std::unique_ptr<Predictor>> {
     absl::StatusOr<std::unique_ptr<SfPredictor>> p = SfPredictor::Create(s);
     if (!p.ok()) return p.status();
     return std::unique_ptr<Predictor>(*std::move(p));
@@ -383,12 +383,36 @@ TEST(ParseTrajectoryCsv, BadLinesNameTheSourceAndLine) {
   EXPECT_EQ(lenient->num_observations(), 2);
 }
 
+// ---- track roughness ---------------------------------------------------------------------------
+
+// A straight walk at constant speed has none; a zigzag of ±a across a straight walk has second
+// differences of ±4a; the median is over the walkers only; nobody walking gives NaN.
+TEST(TrackRoughness, MeasuresTheSecondDifferencesOfTheWalkers) {
+  const double dt = 0.4;
+  std::vector<Vec2> straight, zigzag, small_zigzag, standing;
+  for (int k = 0; k < 8; ++k) {
+    straight.emplace_back(0.5 * k, 1.0);
+    zigzag.emplace_back(0.5 * k, (k % 2 == 0 ? 0.05 : -0.05));
+    small_zigzag.emplace_back(0.5 * k, (k % 2 == 0 ? 0.01 : -0.01));
+    standing.emplace_back(3.0 + (k % 2 == 0 ? 0.02 : -0.02), 0.0);  // 0.1 m/s of jitter: not walking
+  }
+  using Tracks = std::vector<absl::Span<const Vec2>>;
+  EXPECT_DOUBLE_EQ(TrackRoughness(Tracks{straight}, dt), 0.0);
+  EXPECT_NEAR(TrackRoughness(Tracks{zigzag}, dt), 0.2, 1e-12);
+  EXPECT_NEAR(TrackRoughness(Tracks{straight, zigzag, small_zigzag}, dt), 0.04, 1e-12);  // the median
+  EXPECT_NEAR(TrackRoughness(Tracks{standing, small_zigzag}, dt), 0.04, 1e-12);          // the walker's
+  EXPECT_TRUE(std::isnan(TrackRoughness(Tracks{standing}, dt)));
+  EXPECT_TRUE(std::isnan(TrackRoughness(Tracks{absl::MakeConstSpan(straight).first(2)}, dt)));
+  EXPECT_TRUE(std::isnan(TrackRoughness(Tracks{}, dt)));
+}
+
 // ---- no leakage --------------------------------------------------------------------------------
 
 // Records everything the evaluator hands to a predictor; predicts constant velocity.
 struct SpyLog {
   std::mutex mu;
   std::vector<SceneSpec> specs;
+  std::vector<TaskObservation> seen;                        // per predictor: what its factory was told
   std::vector<std::vector<JointObservation>> observations;  // per predictor
 };
 
@@ -415,9 +439,10 @@ class SpyPredictor final : public Predictor {
 };
 
 PredictorFactory SpyFactory(SpyLog* log) {
-  return [log](const SceneSpec& s) -> absl::StatusOr<std::unique_ptr<Predictor>> {
+  return [log](const SceneSpec& s, const TaskObservation& seen) -> absl::StatusOr<std::unique_ptr<Predictor>> {
     std::lock_guard<std::mutex> lock(log->mu);
     log->specs.push_back(s);
+    log->seen.push_back(seen);
     log->observations.emplace_back();
     return std::unique_ptr<Predictor>(std::make_unique<SpyPredictor>(s, log, static_cast<int>(log->specs.size()) - 1));
   };
@@ -479,6 +504,8 @@ TEST(EvaluateWindows, NeverShowsThePredictionWindowToThePredictor) {
         for (const Vec2& g : s.goals) EXPECT_FALSE(IsFuture(g)) << g.transpose();
         // ...but nothing the predictors saw depends on them.
         EXPECT_EQ(s.goals, b.specs[r].goals);
+        EXPECT_TRUE(std::isfinite(a.seen[r].track_roughness));
+        EXPECT_EQ(a.seen[r].track_roughness, b.seen[r].track_roughness);
         ASSERT_EQ(a.observations[r].size(), 8u);  // exactly the 8 observed frames
         ASSERT_EQ(b.observations[r].size(), 8u);
         for (int k = 0; k < 8; ++k) {
@@ -552,7 +579,8 @@ TEST(HandMadeDataset, TrackEndFallsBackWhenTheTrackEndsWithTheWindow) {
 TEST(EvaluateWindows, PredictorErrorsCarryTheWindow) {
   absl::StatusOr<SceneWindows> scene = HandMadeScene();
   ASSERT_TRUE(scene.ok());
-  PredictorFactory failing = [](const SceneSpec&) -> absl::StatusOr<std::unique_ptr<Predictor>> {
+  PredictorFactory failing = [](const SceneSpec&,
+                                const TaskObservation&) -> absl::StatusOr<std::unique_ptr<Predictor>> {
     return absl::UnavailableError("no solver");
   };
   for (int threads : {1, 2}) {
