@@ -618,6 +618,18 @@ int Main(int argc, char** argv) {
     std::cerr << "atom-bench: --out: empty; give an output folder\n";
     return 2;
   }
+  if (args.dataset.empty()) {  // a flag that would do nothing is an error, not silence
+    std::vector<std::string> dataset_only;
+    for (const char* flag : {"--goals", "--max-windows", "--prior-vmax", "--prior-distance", "--process-sd-vmax",
+                             "--process-sd-distance", "--noise-from-tracks", "--train-scenes"}) {
+      if (app.count(flag) > 0) dataset_only.emplace_back(flag);
+    }
+    if (!dataset_only.empty()) {
+      std::cerr << "atom-bench: " << absl::StrJoin(dataset_only, ", ")
+                << (dataset_only.size() == 1 ? " applies" : " apply") << " to --dataset, not to the closed loop\n";
+      return 2;
+    }
+  }
   if (!args.dataset.empty()) {
     if (!args.server.empty() || !args.predictor_server.empty() || !args.render.empty() || args.human_noise) {
       std::cerr << "atom-bench: --server, --predictor-server, --render and --human-noise apply to the closed loop, "

@@ -222,6 +222,17 @@ TEST_F(BenchCliTest, NoiseFromTracksReachesAtomAndZeroIsTheDefault) {
   EXPECT_TRUE(atom_changed) << "--noise-from-tracks 0.5 left every AToM row as the default's";
 }
 
+// A --dataset flag in a closed-loop run would do nothing: it is refused, naming every such flag,
+// before any work.
+TEST_F(BenchCliTest, DatasetFlagsInTheClosedLoopAreRefused) {
+  const fs::path out = dir_ / "out";
+  EXPECT_EQ(Run(With(kQuickRun, {"--out", out.string(), "--max-windows", "3"})), 2);
+  EXPECT_TRUE(absl::StrContains(Stderr(), "--max-windows applies to --dataset, not to the closed loop")) << Stderr();
+  EXPECT_EQ(Run(With(kQuickRun, {"--out", out.string(), "--train-scenes", "--noise-from-tracks", "0.3"})), 2);
+  EXPECT_TRUE(absl::StrContains(Stderr(), "--noise-from-tracks, --train-scenes apply to --dataset")) << Stderr();
+  EXPECT_FALSE(fs::exists(out));
+}
+
 // Item 18: an unwritable --out was found only after the whole run. The default run (every
 // scenario, every predictor) takes minutes; the refusal must come at once.
 TEST_F(BenchCliTest, AnUnwritableOutFolderIsRefusedBeforeTheRun) {
