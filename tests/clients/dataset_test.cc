@@ -1,6 +1,7 @@
 // The pedestrian-data loaders, the ETH/UCY benchmark protocol and the open-loop evaluator.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -31,8 +32,10 @@ using ::testing::HasSubstr;
 
 std::string EthUcyDir() { return atom::testing::SharedPath("data/ethucy"); }
 
+// ctest runs each test as its own process, several at once, in one TempDir: the pid keeps their
+// files apart (a shared name let one test read another's half-written file).
 std::string WriteTemp(const std::string& name, const std::string& text) {
-  const std::string path = absl::StrCat(::testing::TempDir(), "/", name);
+  const std::string path = absl::StrCat(::testing::TempDir(), "/", getpid(), "_", name);
   std::ofstream(path, std::ios::binary) << text;
   return path;
 }
