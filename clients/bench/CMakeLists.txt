@@ -8,6 +8,7 @@ add_library(atom_bench_lib
   mlp_policy.cc
   summary.cc
   dataset_mode.cc
+  slow_people.cc
 )
 target_include_directories(atom_bench_lib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(atom_bench_lib

@@ -12,6 +12,7 @@
 #include "absl/strings/str_split.h"
 #include "atom/predictors.h"
 #include "clients/bench/output_dir.h"
+#include "clients/bench/slow_people.h"
 #include "clients/dataset/dataset_eval.h"
 #include "clients/dataset/pedestrian_data.h"
 
@@ -123,7 +124,7 @@ int RunDatasetMode(const std::string& data_dir, const std::string& predictors_ar
                     << (done == total ? "\n" : "") << std::flush;
         }
       };
-      const dataset::PredictorFactory factory = [&](const SceneSpec& scene, const dataset::TaskObservation& seen) {
+      const auto make = [&](const SceneSpec& scene, const dataset::TaskObservation& seen) {
         if (!prior.noise_from_tracks || !(*prior.noise_from_tracks > 0.0) || !std::isfinite(seen.track_roughness)) {
           return MakePredictor(p, scene, config);
         }
@@ -131,6 +132,13 @@ int RunDatasetMode(const std::string& data_dir, const std::string& predictors_ar
         noisy.atom.position_noise_sd = std::max(*prior.noise_from_tracks * seen.track_roughness, kMinPositionNoise);
         noisy.atom.velocity_noise_sd = std::sqrt(2.0) * noisy.atom.position_noise_sd / scene.dt;
         return MakePredictor(p, scene, noisy);
+      };
+      const dataset::PredictorFactory factory =
+          [&](const SceneSpec& scene,
+              const dataset::TaskObservation& seen) -> absl::StatusOr<std::unique_ptr<Predictor>> {
+        absl::StatusOr<std::unique_ptr<Predictor>> predictor = make(scene, seen);
+        if (!predictor.ok() || !goal_driven || !(prior.extrapolate_below > 0.0)) return predictor;
+        return ConstantVelocityBelow::Create(*std::move(predictor), prior.extrapolate_below);
       };
       absl::StatusOr<std::vector<dataset::SceneMetrics>> result = dataset::EvaluateWindows(*scenes, factory, options);
       if (!result.ok()) {

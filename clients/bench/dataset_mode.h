@@ -35,6 +35,9 @@ struct DatasetPrior {
   // dataset::TrackRoughness, and σ_v = √2·σ_p/dt (a velocity is the difference of two positions).
   // A window where nobody walks keeps the fixed values. Unset or 0: the fixed values.
   std::optional<double> noise_from_tracks;
+  // S > 0: the goal-driven predictors' paths of people slower than S m/s at the last
+  // observation are constant-velocity ones (ConstantVelocityBelow, slow_people.h). 0: theirs.
+  double extrapolate_below = 0.0;
 };
 
 // The floor of σ_p under --noise-from-tracks (m): a perfectly smooth window must not make the

@@ -92,6 +92,7 @@ constexpr double kMaxPriorSpeed = 20.0;       // m/s
 constexpr double kMaxPriorDistance = 20.0;    // m
 constexpr double kMaxProcessSd = 5.0;         // m/s or m, per observation
 constexpr double kMaxNoiseFromTracks = 10.0;  // --noise-from-tracks C
+constexpr double kMaxExtrapolateBelow = 2.0;  // m/s, --extrapolate-below: slower than any walker
 
 // A CLI11 check of a real-valued flag: a finite number in [low, high] ((low, high] if
 // `low_open`). "nan", "inf" and numbers beyond double's range are refused — CLI::PositiveNumber
@@ -574,6 +575,10 @@ int Main(int argc, char** argv) {
                  "roughness (median RMS second difference of the walkers' positions), velocity sd = sqrt(2) x that "
                  "/ dt; 0: the fixed defaults")
       ->check(FiniteIn(0.0, atom::bench::kMaxNoiseFromTracks, /*low_open=*/false));
+  app.add_option("--extrapolate-below", args.prior.extrapolate_below,
+                 "--dataset: atom, game_static and sf predict the people slower than this (m/s) at the last "
+                 "observation by constant velocity, as cv does, instead of by their own model; 0: off")
+      ->check(FiniteIn(0.0, atom::bench::kMaxExtrapolateBelow, /*low_open=*/false));
   app.add_flag("--train-scenes", args.train_scenes,
                "--dataset: also evaluate the train-only recordings (zara3, uni_examples), outside the mean rows");
   app.add_option("--server", args.server, "run the closed loop through atomd at host:port (env, predictor, planner)");
@@ -621,7 +626,7 @@ int Main(int argc, char** argv) {
   if (args.dataset.empty()) {  // a flag that would do nothing is an error, not silence
     std::vector<std::string> dataset_only;
     for (const char* flag : {"--goals", "--max-windows", "--prior-vmax", "--prior-distance", "--process-sd-vmax",
-                             "--process-sd-distance", "--noise-from-tracks", "--train-scenes"}) {
+                             "--process-sd-distance", "--noise-from-tracks", "--extrapolate-below", "--train-scenes"}) {
       if (app.count(flag) > 0) dataset_only.emplace_back(flag);
     }
     if (!dataset_only.empty()) {

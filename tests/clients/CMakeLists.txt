@@ -2,6 +2,8 @@
 atom_add_test(dataset_test dataset_test.cc LIBS atom_dataset)
 atom_add_test(bench_test bench_test.cc LIBS atom_bench_lib)
 atom_add_test(bench_min_dist_test bench_min_dist_test.cc LIBS atom_bench_lib)
+# The real-data benchmark's constant-velocity paths for people who hardly move (--extrapolate-below).
+atom_add_test(slow_people_test slow_people_test.cc LIBS atom_bench_lib)
 # atom-bench with noisy scripted humans (--human-noise): seeds, intervals, the claims on them.
 atom_add_test(bench_noise_test bench_noise_test.cc LIBS atom_bench_lib)
 # summary.json's Student-t intervals against tabulated quantiles.

@@ -200,26 +200,41 @@ TEST_F(BenchCliTest, TrainScenesAreRowsOutsideTheMeanAndProcessNoiseReachesAtom)
   EXPECT_TRUE(atom_changed) << "--process-sd-vmax 0.3 left every AToM row as the default's";
 }
 
-// --noise-from-tracks C reaches AToM's filter (its rows change, CV's do not); C = 0 is the
-// fixed default, bit for bit.
-TEST_F(BenchCliTest, NoiseFromTracksReachesAtomAndZeroIsTheDefault) {
-  const std::vector<std::string> base = {"--dataset",     atom::testing::SharedPath("data/ethucy"),
-                                         "--predictors",  "cv,atom",
-                                         "--goals",       "heading",
-                                         "--max-windows", "1",
-                                         "--no-plots"};
-  ASSERT_EQ(Run(With(base, {"--noise-from-tracks", "0.5", "--out", (dir_ / "a").string()})), 0) << Stderr();
-  ASSERT_EQ(Run(With(base, {"--noise-from-tracks", "0", "--out", (dir_ / "b").string()})), 0) << Stderr();
-  ASSERT_EQ(Run(With(base, {"--out", (dir_ / "c").string()})), 0) << Stderr();
-  const auto a = AdeRows(ReadAll(dir_ / "a" / "dataset_metrics.csv"));
-  const auto b = AdeRows(ReadAll(dir_ / "b" / "dataset_metrics.csv"));
-  EXPECT_EQ(ReadAll(dir_ / "b" / "dataset_metrics.csv"), ReadAll(dir_ / "c" / "dataset_metrics.csv"));
-  ASSERT_EQ(a.size(), 12u);
-  ASSERT_EQ(b.size(), 12u);
-  for (int s = 0; s < 6; ++s) EXPECT_EQ(a[s].second, b[s].second) << a[s].first;
-  bool atom_changed = false;
-  for (int s = 6; s < 11; ++s) atom_changed = atom_changed || a[s].second != b[s].second;
-  EXPECT_TRUE(atom_changed) << "--noise-from-tracks 0.5 left every AToM row as the default's";
+// One window per scene of `cv,<other>` with `flag value`, with `flag 0` and without the flag:
+// CV's rows are the same in all three, `other`'s change with the value, and 0 is the default bit
+// for bit.
+class BenchCliDatasetFlagTest : public BenchCliTest {
+ protected:
+  void ExpectChangesOnly(const std::string& other, const std::string& flag, const std::string& value) {
+    const std::vector<std::string> base = {"--dataset",     atom::testing::SharedPath("data/ethucy"),
+                                           "--predictors",  "cv," + other,
+                                           "--goals",       "heading",
+                                           "--max-windows", "1",
+                                           "--no-plots"};
+    ASSERT_EQ(Run(With(base, {flag, value, "--out", (dir_ / "a").string()})), 0) << Stderr();
+    ASSERT_EQ(Run(With(base, {flag, "0", "--out", (dir_ / "b").string()})), 0) << Stderr();
+    ASSERT_EQ(Run(With(base, {"--out", (dir_ / "c").string()})), 0) << Stderr();
+    const auto a = AdeRows(ReadAll(dir_ / "a" / "dataset_metrics.csv"));
+    const auto b = AdeRows(ReadAll(dir_ / "b" / "dataset_metrics.csv"));
+    EXPECT_EQ(ReadAll(dir_ / "b" / "dataset_metrics.csv"), ReadAll(dir_ / "c" / "dataset_metrics.csv"));
+    ASSERT_EQ(a.size(), 12u);
+    ASSERT_EQ(b.size(), 12u);
+    for (int s = 0; s < 6; ++s) EXPECT_EQ(a[s].second, b[s].second) << a[s].first;
+    bool changed = false;
+    for (int s = 6; s < 11; ++s) changed = changed || a[s].second != b[s].second;
+    EXPECT_TRUE(changed) << flag << " " << value << " left every " << other << " row as the default's";
+  }
+};
+
+// --noise-from-tracks C reaches AToM's filter; C = 0 is the fixed default.
+TEST_F(BenchCliDatasetFlagTest, NoiseFromTracksReachesAtomAndZeroIsTheDefault) {
+  ExpectChangesOnly("atom", "--noise-from-tracks", "0.5");
+}
+
+// --extrapolate-below S changes a goal-driven predictor's rows (one window per scene holds people
+// slower than 0.1 m/s); 0 is off.
+TEST_F(BenchCliDatasetFlagTest, ExtrapolateBelowReachesTheGoalDrivenPredictorsAndZeroIsTheDefault) {
+  ExpectChangesOnly("sf", "--extrapolate-below", "0.1");
 }
 
 // A --dataset flag in a closed-loop run would do nothing: it is refused, naming every such flag,
@@ -230,6 +245,8 @@ TEST_F(BenchCliTest, DatasetFlagsInTheClosedLoopAreRefused) {
   EXPECT_TRUE(absl::StrContains(Stderr(), "--max-windows applies to --dataset, not to the closed loop")) << Stderr();
   EXPECT_EQ(Run(With(kQuickRun, {"--out", out.string(), "--train-scenes", "--noise-from-tracks", "0.3"})), 2);
   EXPECT_TRUE(absl::StrContains(Stderr(), "--noise-from-tracks, --train-scenes apply to --dataset")) << Stderr();
+  EXPECT_EQ(Run(With(kQuickRun, {"--out", out.string(), "--extrapolate-below", "0.1"})), 2);
+  EXPECT_TRUE(absl::StrContains(Stderr(), "--extrapolate-below applies to --dataset")) << Stderr();
   EXPECT_FALSE(fs::exists(out));
 }
 
@@ -359,6 +376,9 @@ TEST_F(BenchCliTest, EveryOutOfRangeNumberIsAFlagErrorNamingTheFlag) {
       {{"--dataset", "/nonexistent", "--process-sd-distance", "6"}, "--process-sd-distance"},
       {{"--dataset", "/nonexistent", "--noise-from-tracks", "-1"}, "--noise-from-tracks"},
       {{"--dataset", "/nonexistent", "--noise-from-tracks", "inf"}, "--noise-from-tracks"},
+      {{"--dataset", "/nonexistent", "--extrapolate-below", "-0.1"}, "--extrapolate-below"},
+      {{"--dataset", "/nonexistent", "--extrapolate-below", "nan"}, "--extrapolate-below"},
+      {{"--dataset", "/nonexistent", "--extrapolate-below", "3"}, "--extrapolate-below"},
       {{"--seeds", "0"}, "--seeds"},
       {{"--seeds", "99999999999"}, "--seeds"},
       {{"--seeds", "10001"}, "--seeds"},
