@@ -8,8 +8,9 @@
 // Real-data settings (the paper's priors describe a robot encounter, not a crowd): θ prior
 // v_max 1.2 m/s, d 0.8 m by default (--prior-vmax, --prior-distance; σ 0.5, 0.4); a person standing still at the last
 // observation is predicted to keep standing (SF: preferred speed 0 below 0.1 m/s; the game: θ's v_max still applies,
-// the goal does not move a standing person's heading goal). The game predictors see the target person and its 3 nearest
-// neighbours (the UKF's cost grows with the square of the agent count); CV and SF see up to 16 people.
+// the goal does not move a standing person's heading goal), unless --extrapolate-below gives them constant velocity.
+// The game predictors see the target person and its 3 nearest neighbours (the UKF's cost grows with the square of the
+// agent count); CV and SF see up to 16 people.
 #pragma once
 
 #include <optional>

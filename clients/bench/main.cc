@@ -92,7 +92,7 @@ constexpr double kMaxPriorSpeed = 20.0;       // m/s
 constexpr double kMaxPriorDistance = 20.0;    // m
 constexpr double kMaxProcessSd = 5.0;         // m/s or m, per observation
 constexpr double kMaxNoiseFromTracks = 10.0;  // --noise-from-tracks C
-constexpr double kMaxExtrapolateBelow = 2.0;  // m/s, --extrapolate-below: slower than any walker
+constexpr double kMaxExtrapolateBelow = 2.0;  // m/s, --extrapolate-below: above walking pace
 
 // A CLI11 check of a real-valued flag: a finite number in [low, high] ((low, high] if
 // `low_open`). "nan", "inf" and numbers beyond double's range are refused — CLI::PositiveNumber
